@@ -1,0 +1,299 @@
+//! The mission configuration every process reads: a TOML file whose defaults
+//! run the paper's mission (DESIGN §6). `deny_unknown_fields` everywhere, so a
+//! typo is an error that names the file, the key and where it stands.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::clock::SimDuration;
+use crate::names::{rover_name, Role};
+
+/// The whole configuration of one mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionConfig {
+    pub mission: MissionSection,
+    pub fleet: FleetSection,
+    pub terrain: TerrainSection,
+    pub radio: RadioSection,
+    pub rover: RoverSection,
+    pub supervision: SupervisionSection,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionSection {
+    /// Cache containers placed in the zone.
+    pub caches: u32,
+    /// Each cache is known to the rovers only as a circle of this radius.
+    pub cache_hint_radius_m: f64,
+    /// Caches lie at most this far from the landing site.
+    pub cache_max_distance_m: f64,
+    /// Caches lie at least this far from the landing site.
+    pub cache_min_distance_m: f64,
+    /// Simulated time after which the mission ends with outcome `timeout`.
+    pub max_sim_time: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FleetSection {
+    pub scouts: u32,
+    pub retrievals: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TerrainSection {
+    /// The study zone's own seed: one zone for every mission of a campaign, as in the paper.
+    pub seed: u64,
+    /// Side of the square zone.
+    pub size_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadioSection {
+    /// Bits per second of simulated time each modem may put on the air.
+    pub bit_rate_bps: u64,
+    /// Seconds of airtime a modem may have queued before the world drops new frames.
+    pub max_backlog_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RoverSection {
+    pub top_speed_mps: f64,
+    /// Range at which the goal camera sees a cache.
+    pub goal_camera_range_m: f64,
+    /// Seconds of simulated time between beacons.
+    pub beacon_period_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SupervisionSection {
+    /// Wall-clock seconds the world waits for a participant's command before it is `hung`.
+    pub hang_timeout_s: f64,
+}
+
+impl Default for MissionSection {
+    fn default() -> Self {
+        Self {
+            caches: 4,
+            cache_hint_radius_m: 200.0,
+            cache_max_distance_m: 450.0,
+            cache_min_distance_m: 50.0,
+            max_sim_time: "7sol".to_owned(),
+        }
+    }
+}
+
+impl Default for FleetSection {
+    fn default() -> Self {
+        Self { scouts: 1, retrievals: 2 }
+    }
+}
+
+impl Default for TerrainSection {
+    fn default() -> Self {
+        Self { seed: 1, size_m: 1000.0 }
+    }
+}
+
+impl Default for RadioSection {
+    fn default() -> Self {
+        Self { bit_rate_bps: 1_000_000, max_backlog_s: 2.0 }
+    }
+}
+
+impl Default for RoverSection {
+    fn default() -> Self {
+        Self { top_speed_mps: 0.30, goal_camera_range_m: 10.0, beacon_period_s: 10.0 }
+    }
+}
+
+impl Default for SupervisionSection {
+    fn default() -> Self {
+        Self { hang_timeout_s: 10.0 }
+    }
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        Self {
+            mission: MissionSection::default(),
+            fleet: FleetSection::default(),
+            terrain: TerrainSection::default(),
+            radio: RadioSection::default(),
+            rover: RoverSection::default(),
+            supervision: SupervisionSection::default(),
+        }
+    }
+}
+
+/// One member of the lockstep: a rover, or the lander's radio station.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ParticipantSpec {
+    pub name: String,
+    pub role: Role,
+}
+
+/// A configuration that could not be used, with the file, the key and the fix.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{file}: cannot read: {source}")]
+    Read { file: String, source: std::io::Error },
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse { file: String, line: usize, column: usize, message: String },
+    #[error("{file}: `{field}` {message}")]
+    Invalid { file: String, field: String, message: String },
+}
+
+impl MissionConfig {
+    /// Reads and validates a TOML file.
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Read { file: file.clone(), source })?;
+        Self::from_toml(&text, &file)
+    }
+
+    /// Parses and validates TOML text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, ConfigError> {
+        let config: MissionConfig = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map_or((1, 1), |span| line_column(text, span.start));
+            ConfigError::Parse {
+                file: file.to_owned(),
+                line,
+                column,
+                message: e.message().trim().to_owned(),
+            }
+        })?;
+        config.validate(file)?;
+        Ok(config)
+    }
+
+    /// Checks the values serde cannot: ranges and counts.
+    pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
+        let bad = |field: &str, message: String| ConfigError::Invalid {
+            file: file.to_owned(),
+            field: field.to_owned(),
+            message,
+        };
+        if self.fleet.scouts + self.fleet.retrievals == 0 {
+            return Err(bad("fleet", "asks for 0 rovers: set fleet.scouts and/or fleet.retrievals to at least 1".into()));
+        }
+        if self.fleet.scouts + self.fleet.retrievals > 12 {
+            return Err(bad("fleet", "asks for more than 12 rovers; at most 12 share one radio ether".into()));
+        }
+        if self.mission.caches == 0 || self.mission.caches > 64 {
+            return Err(bad("mission.caches", format!("must be 1..=64, found {}", self.mission.caches)));
+        }
+        if !(self.terrain.size_m >= 20.0 && self.terrain.size_m <= 10_000.0) {
+            return Err(bad("terrain.size_m", format!("must be 20..=10000 m, found {}", self.terrain.size_m)));
+        }
+        if !(self.mission.cache_min_distance_m >= 0.0
+            && self.mission.cache_min_distance_m < self.mission.cache_max_distance_m
+            && self.mission.cache_max_distance_m <= self.terrain.size_m / 2.0)
+        {
+            return Err(bad(
+                "mission.cache_max_distance_m",
+                format!(
+                    "must exceed cache_min_distance_m ({}) and be at most half the zone ({} m), found {}",
+                    self.mission.cache_min_distance_m,
+                    self.terrain.size_m / 2.0,
+                    self.mission.cache_max_distance_m
+                ),
+            ));
+        }
+        if !(self.mission.cache_hint_radius_m >= 0.0) {
+            return Err(bad("mission.cache_hint_radius_m", "must be >= 0".into()));
+        }
+        if let Err(e) = self.mission.max_sim_time.parse::<SimDuration>() {
+            return Err(bad("mission.max_sim_time", e.to_string()));
+        }
+        if self.radio.bit_rate_bps == 0 {
+            return Err(bad("radio.bit_rate_bps", "must be > 0".into()));
+        }
+        if !(self.rover.top_speed_mps > 0.0 && self.rover.top_speed_mps <= 2.0) {
+            return Err(bad("rover.top_speed_mps", format!("must be in (0, 2], found {}", self.rover.top_speed_mps)));
+        }
+        if !(self.rover.beacon_period_s > 0.0) {
+            return Err(bad("rover.beacon_period_s", "must be > 0".into()));
+        }
+        if !(self.supervision.hang_timeout_s > 0.0) {
+            return Err(bad("supervision.hang_timeout_s", "must be > 0".into()));
+        }
+        Ok(())
+    }
+
+    /// The simulated time limit.
+    pub fn max_sim_time(&self) -> SimDuration {
+        self.mission
+            .max_sim_time
+            .parse()
+            .unwrap_or(SimDuration { seconds: 7.0 * crate::clock::SOL_SECONDS })
+    }
+
+    /// The lockstep's members in their fixed order: scouts, retrieval rovers,
+    /// then the lander's radio station. Every process derives the same list.
+    pub fn participants(&self) -> Vec<ParticipantSpec> {
+        let scouts = self.fleet.scouts as usize;
+        let retrievals = self.fleet.retrievals as usize;
+        let mut out = Vec::with_capacity(scouts + retrievals + 1);
+        for i in 0..scouts {
+            out.push(ParticipantSpec { name: rover_name(Role::Scout, i, scouts), role: Role::Scout });
+        }
+        for i in 0..retrievals {
+            out.push(ParticipantSpec {
+                name: rover_name(Role::Retrieval, i, retrievals),
+                role: Role::Retrieval,
+            });
+        }
+        out.push(ParticipantSpec { name: "lander".to_owned(), role: Role::Lander });
+        out
+    }
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(before.len(), |nl| before.len() - nl - 1) + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_paper_fleet() {
+        let c = MissionConfig::from_toml("", "x.toml").unwrap();
+        let names: Vec<_> = c.participants().into_iter().map(|p| p.name).collect();
+        assert_eq!(names, ["scout", "retrieval-1", "retrieval-2", "lander"]);
+        assert_eq!(c.radio.bit_rate_bps, 1_000_000);
+    }
+
+    #[test]
+    fn unknown_key_names_file_key_and_place() {
+        let e = MissionConfig::from_toml("\n[fleet]\nscoots = 1\n", "f.toml").unwrap_err().to_string();
+        assert!(e.starts_with("f.toml:3:1:"), "{e}");
+        assert!(e.contains("scoots"), "{e}");
+    }
+
+    #[test]
+    fn zero_rovers_are_rejected() {
+        let e = MissionConfig::from_toml("[fleet]\nscouts = 0\nretrievals = 0\n", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("0 rovers"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_duration_is_named() {
+        let e = MissionConfig::from_toml("[mission]\nmax_sim_time = \"3 weeks\"\n", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("mission.max_sim_time"), "{e}");
+    }
+}

@@ -1,0 +1,122 @@
+//! The participant's half of the lockstep, shared by rovers and the lander's
+//! radio station: say hello until tick 0 comes, then answer every tick with
+//! one command, until the world says the mission is over.
+//!
+//! The world's half lives in the world crate; both speak only
+//! [`Downstream`]/[`Upstream`] over a [`Transport`].
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use crate::event::Outcome;
+use crate::names::MissionNames;
+use crate::transport::{ChannelSpec, Inbox, Outbox, Transport, TransportError};
+use crate::wire::{self, Command, Downstream, Tick, Upstream, WireError};
+
+/// Channel sizes every side agrees on.
+pub const TICK_CHANNEL: ChannelSpec = ChannelSpec { max_message_bytes: 128 * 1024, max_senders: 2 };
+pub const COMMAND_CHANNEL: ChannelSpec = ChannelSpec { max_message_bytes: 16 * 1024, max_senders: 16 };
+
+/// How often an unanswered hello is repeated.
+pub const HELLO_PERIOD: Duration = Duration::from_millis(100);
+/// How long one wait lasts before the shutdown flag is checked again.
+pub const POLL: Duration = Duration::from_millis(100);
+
+/// A lockstep member's pure core: one tick in, one command out.
+pub trait Participant {
+    /// Answers `tick`. The command may borrow from the participant (its radio buffers).
+    fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s>;
+}
+
+/// Why a participant left the lockstep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// The world ended the mission.
+    Ended(Outcome),
+    /// This process was asked to stop.
+    Shutdown,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LockstepError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("cannot encode a command: {0}")]
+    Encode(WireError),
+    #[error("the world sent nothing for {0:?}: it is gone")]
+    WorldSilent(Duration),
+}
+
+/// Runs one participant until the mission ends or `shutdown` is set.
+pub fn run_participant<T: Transport, P: Participant>(
+    transport: &T,
+    names: &MissionNames,
+    index: u8,
+    name: &str,
+    participant: &mut P,
+    shutdown: &AtomicBool,
+    world_silence: Duration,
+) -> Result<Exit, LockstepError> {
+    let mut ticks = transport.inbox(&names.tick_topic(name), TICK_CHANNEL)?;
+    let mut commands = transport.outbox(&names.command_topic(), COMMAND_CHANNEL)?;
+    let mut out = Vec::with_capacity(4096);
+    let mut next_tick = 0u64;
+    let mut last_heard = Instant::now();
+    let mut last_hello: Option<Instant> = None;
+    let mut rejected = 0u64;
+
+    loop {
+        if shutdown.load(Ordering::Relaxed) {
+            return Ok(Exit::Shutdown);
+        }
+        if next_tick == 0 && last_hello.is_none_or(|t| t.elapsed() >= HELLO_PERIOD) {
+            wire::encode_vec(&Upstream::Hello { participant: index }, &mut out).map_err(LockstepError::Encode)?;
+            commands.send(&out)?;
+            last_hello = Some(Instant::now());
+        }
+        let mut ended = None;
+        let mut io_error = None;
+        let received = ticks.recv(POLL, &mut |bytes| {
+            if ended.is_some() || io_error.is_some() {
+                return;
+            }
+            match wire::decode::<Downstream>(bytes) {
+                Ok(Downstream::End { outcome, .. }) => ended = Some(outcome),
+                // A repeat of a tick already answered (the world resends tick 0).
+                Ok(Downstream::Tick(tick)) if tick.tick < next_tick => {}
+                Ok(Downstream::Tick(tick)) => {
+                    let command = participant.step(&tick);
+                    let sent = wire::encoded_len(&command)
+                        .map_err(LockstepError::Encode)
+                        .and_then(|len| {
+                            commands
+                                .send_with(len, &mut |buf| {
+                                    // Sized by encoded_len just above, so this cannot fail.
+                                    let _ = wire::encode_slice(&command, buf);
+                                })
+                                .map_err(LockstepError::from)
+                        });
+                    match sent {
+                        Ok(()) => next_tick = tick.tick + 1,
+                        Err(e) => io_error = Some(e),
+                    }
+                }
+                Err(e) => {
+                    rejected += 1;
+                    tracing::warn!(target: "lockstep", rejected, error = %e, "rejected a malformed tick");
+                }
+            }
+        })?;
+        if let Some(e) = io_error {
+            return Err(e);
+        }
+        if let Some(outcome) = ended {
+            return Ok(Exit::Ended(outcome));
+        }
+        if received > 0 {
+            last_heard = Instant::now();
+        } else if last_heard.elapsed() > world_silence {
+            return Err(LockstepError::WorldSilent(world_silence));
+        }
+    }
+}

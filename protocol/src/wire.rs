@@ -1,0 +1,234 @@
+//! The lockstep envelopes and their one encode and one decode entry point.
+//!
+//! Every envelope is `version: u16 (LE)` followed by a postcard body. Decode
+//! rejects another version and trailing bytes with a typed error: a bad
+//! payload is a counted rejection, never a crash.
+
+use serde::{Deserialize, Serialize};
+
+use crate::event::{DeathCause, EventKind, Outcome};
+use crate::messages::{MessageClass, Pose};
+use crate::PROTOCOL_VERSION;
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum WireError {
+    #[error("payload of {0} bytes is too short for a version header")]
+    Short(usize),
+    #[error("protocol version {found}, this build speaks {PROTOCOL_VERSION}")]
+    Version { found: u16 },
+    #[error("malformed payload: {0}")]
+    Malformed(String),
+    #[error("{0} trailing bytes after the payload")]
+    Trailing(usize),
+}
+
+/// Encodes `value` into `buf` (cleared first). Reusing `buf` keeps the tick path allocation-free.
+pub fn encode_vec<T: Serialize>(value: &T, buf: &mut Vec<u8>) -> Result<(), WireError> {
+    buf.clear();
+    buf.extend_from_slice(&PROTOCOL_VERSION.to_le_bytes());
+    let body = std::mem::take(buf);
+    *buf = postcard::to_extend(value, body).map_err(|e| WireError::Malformed(e.to_string()))?;
+    Ok(())
+}
+
+/// Bytes `value` takes on the wire, version included.
+pub fn encoded_len<T: Serialize>(value: &T) -> Result<usize, WireError> {
+    postcard::experimental::serialized_size(value)
+        .map(|n| n + 2)
+        .map_err(|e| WireError::Malformed(e.to_string()))
+}
+
+/// Encodes `value` into exactly `buf` (sized with [`encoded_len`]), e.g. a loaned shared-memory slot.
+pub fn encode_slice<T: Serialize>(value: &T, buf: &mut [u8]) -> Result<(), WireError> {
+    if buf.len() < 2 {
+        return Err(WireError::Short(buf.len()));
+    }
+    let (head, body) = buf.split_at_mut(2);
+    head.copy_from_slice(&PROTOCOL_VERSION.to_le_bytes());
+    let used = postcard::to_slice(value, body)
+        .map_err(|e| WireError::Malformed(e.to_string()))?
+        .len();
+    if used != body.len() {
+        return Err(WireError::Trailing(body.len() - used));
+    }
+    Ok(())
+}
+
+/// Decodes one envelope, borrowing byte payloads from `bytes`.
+pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8]) -> Result<T, WireError> {
+    let (version, body) = match bytes {
+        [a, b, body @ ..] => (u16::from_le_bytes([*a, *b]), body),
+        _ => return Err(WireError::Short(bytes.len())),
+    };
+    if version != PROTOCOL_VERSION {
+        return Err(WireError::Version { found: version });
+    }
+    let (value, rest) =
+        postcard::take_from_bytes(body).map_err(|e| WireError::Malformed(e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(WireError::Trailing(rest.len()));
+    }
+    Ok(value)
+}
+
+/// One frame a modem put on the air (payload = an encoded
+/// [`RadioMessage`](crate::messages::RadioMessage), or junk from a faulty rover).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RadioFrame<'a> {
+    /// Lockstep index of the sender.
+    pub sender: u8,
+    /// Per-sender sequence number.
+    pub seq: u32,
+    pub class: MessageClass,
+    #[serde(borrow, with = "serde_bytes")]
+    pub payload: &'a [u8],
+}
+
+/// A cache the goal camera sees, relative to the rover.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GoalSighting {
+    pub cache: u8,
+    pub range_m: f32,
+    /// Bearing relative to the rover's heading, clockwise positive.
+    pub bearing_rad: f32,
+}
+
+/// Everything a rover's sensors tell it this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SensorFrame {
+    /// Odometry pose estimate in the zone frame.
+    pub pose: Pose,
+    /// Where the lander stands (known from landing).
+    pub lander: Pose,
+    pub speed_mps: f32,
+    /// State of charge 0–1.
+    pub battery: f32,
+    pub carrying: Option<u8>,
+    pub goal: Option<GoalSighting>,
+    pub daylight: bool,
+}
+
+/// Camera images, when the rover asked for them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Images<'a> {
+    pub width: u16,
+    pub height: u16,
+    /// Left then right image, 8-bit gray, row-major.
+    #[serde(borrow, with = "serde_bytes")]
+    pub stereo: &'a [u8],
+}
+
+/// A note from the world to the lander's station about the lockstep itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Notice {
+    /// Participant `participant` sent no command in time and is out of the lockstep.
+    Hung { participant: u8 },
+}
+
+/// World → participant, once a tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Tick<'a> {
+    pub tick: u64,
+    pub sensors: SensorFrame,
+    #[serde(borrow)]
+    pub images: Option<Images<'a>>,
+    /// Frames whose last bit arrives this tick, ordered (tick, sender, seq).
+    #[serde(borrow)]
+    pub radio_in: Vec<RadioFrame<'a>>,
+    pub notices: Vec<Notice>,
+}
+
+/// How a rover wants to move: unicycle speeds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct DriveCommand {
+    pub speed_mps: f32,
+    /// Turn rate, clockwise positive.
+    pub turn_rate_radps: f32,
+}
+
+/// What the rover's arm or beacon dispenser does this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ArmAction {
+    #[default]
+    None,
+    PickUp,
+    Drop,
+    DeployBeacon,
+}
+
+/// Participant → world, once a tick.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Command<'a> {
+    pub tick: u64,
+    pub participant: u8,
+    pub drive: DriveCommand,
+    pub arm: ArmAction,
+    pub want_images: bool,
+    #[serde(borrow)]
+    pub radio_out: Vec<RadioFrame<'a>>,
+    /// Mission events this participant saw this tick; the world stamps them.
+    pub events: Vec<EventKind>,
+    /// The participant has nothing left to do.
+    pub done: bool,
+}
+
+/// Everything that flows to the world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Upstream<'a> {
+    /// A participant is connected and waits for tick 0.
+    Hello { participant: u8 },
+    #[serde(borrow)]
+    Command(Command<'a>),
+    /// The lander saw a participant's process end.
+    Gone { participant: u8, cause: DeathCause },
+    /// The lander asks the world to stop the mission now.
+    Stop,
+}
+
+/// Everything that flows from the world to a participant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Downstream<'a> {
+    #[serde(borrow)]
+    Tick(Tick<'a>),
+    /// The mission is over; leave the lockstep.
+    End { tick: u64, outcome: Outcome },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn envelopes_round_trip_and_borrow() {
+        let image = vec![7u8; 1000];
+        let frame_bytes = [1u8, 2, 3];
+        let down = Downstream::Tick(Tick {
+            tick: 42,
+            sensors: SensorFrame::default(),
+            images: Some(Images { width: 10, height: 50, stereo: &image }),
+            radio_in: vec![RadioFrame { sender: 1, seq: 9, class: MessageClass::Beacon, payload: &frame_bytes }],
+            notices: vec![],
+        });
+        let mut buf = Vec::new();
+        encode_vec(&down, &mut buf).unwrap();
+        let back: Downstream = decode(&buf).unwrap();
+        assert_eq!(back, down);
+        // The image is borrowed from the buffer, not copied.
+        if let Downstream::Tick(t) = back {
+            let img = t.images.unwrap().stereo;
+            assert!(buf.as_ptr_range().contains(&img.as_ptr()));
+        }
+    }
+
+    #[test]
+    fn wrong_version_and_trailing_bytes_are_typed_errors() {
+        let mut buf = Vec::new();
+        encode_vec(&Upstream::Stop, &mut buf).unwrap();
+        let mut other = buf.clone();
+        other[0] ^= 0xff;
+        assert!(matches!(decode::<Upstream>(&other), Err(WireError::Version { .. })));
+        buf.push(0);
+        assert_eq!(decode::<Upstream>(&buf), Err(WireError::Trailing(1)));
+        assert_eq!(decode::<Upstream>(&[1]), Err(WireError::Short(1)));
+    }
+}
