@@ -1,1 +1,70 @@
-fn main() {}
+//! `bismarc`: spawn a rover fleet on localhost, run its in-process twin, measure.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+
+mod bench;
+mod cli;
+mod fleet_config;
+mod run;
+mod summary;
+mod twin;
+
+use cli::{Cli, Command, RunArgs};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run(args) => run_command(&args),
+        Command::Bench(args) => match bench::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("bismarc bench: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::BenchEcho(args) => match bench::echo(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("bismarc bench-echo: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+fn run_command(args: &RunArgs) -> ExitCode {
+    let config = match fleet_config::load(args) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("bismarc: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mission_id = protocol::names::new_mission_id(args.seed);
+    let run_dir = args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&mission_id));
+    let result = if args.in_process {
+        twin::run_in_process(args.seed, args.pace, &config, &mission_id, &run_dir).map(|r| {
+            let interrupted = r.outcome == protocol::event::Outcome::Interrupted;
+            run::Finished { report: r, interrupted }
+        })
+    } else {
+        run::run_processes(args, &config, &mission_id, &run_dir)
+    };
+    match result {
+        Ok(finished) => {
+            print!("{}", summary::render(&finished.report, &run_dir));
+            if finished.interrupted {
+                ExitCode::from(130)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) => {
+            eprintln!("bismarc: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

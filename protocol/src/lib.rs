@@ -15,6 +15,8 @@ pub mod link;
 pub mod lockstep;
 pub mod messages;
 pub mod names;
+pub mod process;
+pub mod report;
 pub mod transport;
 pub mod wire;
 

@@ -11,7 +11,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::clock::TICKS_PER_SECOND;
 use crate::messages::MessageClass;
@@ -22,7 +22,7 @@ pub const FRAME_OVERHEAD: usize = 12;
 pub const MAX_FRAME_DATA: usize = 2043;
 
 /// Byte and frame counts of one sender, or one class of one sender.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LinkCounts {
     pub frames: u64,
     pub payload_bytes: u64,
@@ -31,7 +31,7 @@ pub struct LinkCounts {
 }
 
 /// What one sender's modem did over a whole mission.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct LinkReport {
     pub frames: u64,
     pub payload_bytes: u64,
@@ -41,7 +41,7 @@ pub struct LinkReport {
     pub peak_bits_per_s: u64,
     /// Bits on the air ÷ (ticks × bits per tick).
     pub mean_utilization: f64,
-    pub by_class: BTreeMap<&'static str, LinkCounts>,
+    pub by_class: BTreeMap<String, LinkCounts>,
 }
 
 /// Where one frame went.
@@ -159,7 +159,7 @@ impl Modem {
         let capacity = (self.ticks_seen.max(1) * self.bits_per_tick) as f64;
         let by_class = MessageClass::ALL
             .iter()
-            .map(|c| (c.as_str(), tail.by_class[*c as usize]))
+            .map(|c| (c.as_str().to_owned(), tail.by_class[*c as usize]))
             .collect();
         LinkReport {
             frames: self.counts.frames,
@@ -170,6 +170,51 @@ impl Modem {
             mean_utilization: tail.total_bits as f64 / capacity,
             by_class,
         }
+    }
+}
+
+/// The sending side of a modem inside a participant: this tick's messages,
+/// encoded into buffers that are reused from tick to tick.
+#[derive(Debug, Default)]
+pub struct Transmitter {
+    payloads: Vec<Vec<u8>>,
+    classes: Vec<MessageClass>,
+    used: usize,
+    seq: u32,
+}
+
+impl Transmitter {
+    /// Starts a new tick's batch.
+    pub fn clear(&mut self) {
+        self.used = 0;
+    }
+
+    /// Queues `message` for this tick.
+    pub fn queue(&mut self, message: &crate::messages::RadioMessage) -> Result<(), crate::wire::WireError> {
+        if self.used == self.payloads.len() {
+            self.payloads.push(Vec::with_capacity(64));
+            self.classes.push(message.class());
+        }
+        message.encode_into(&mut self.payloads[self.used])?;
+        if self.payloads[self.used].len() > MAX_FRAME_DATA {
+            return Err(crate::wire::WireError::Malformed(format!(
+                "{} bytes exceed one frame's {MAX_FRAME_DATA}",
+                self.payloads[self.used].len()
+            )));
+        }
+        self.classes[self.used] = message.class();
+        self.used += 1;
+        Ok(())
+    }
+
+    /// This tick's frames of participant `sender`.
+    pub fn frames(&mut self, sender: u8) -> Vec<crate::wire::RadioFrame<'_>> {
+        let mut out = Vec::with_capacity(self.used);
+        for (payload, class) in self.payloads.iter().zip(&self.classes).take(self.used) {
+            out.push(crate::wire::RadioFrame { sender, seq: self.seq, class: *class, payload });
+            self.seq = self.seq.wrapping_add(1);
+        }
+        out
     }
 }
 

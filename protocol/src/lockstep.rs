@@ -48,7 +48,7 @@ pub enum LockstepError {
 }
 
 /// Runs one participant until the mission ends or `shutdown` is set.
-pub fn run_participant<T: Transport, P: Participant>(
+pub fn run_participant<T: Transport, P: Participant + ?Sized>(
     transport: &T,
     names: &MissionNames,
     index: u8,
@@ -85,7 +85,7 @@ pub fn run_participant<T: Transport, P: Participant>(
                 // A repeat of a tick already answered (the world resends tick 0).
                 Ok(Downstream::Tick(tick)) if tick.tick < next_tick => {}
                 Ok(Downstream::Tick(tick)) => {
-                    let command = participant.step(&tick);
+                    let command = Upstream::Command(participant.step(&tick));
                     let sent = wire::encoded_len(&command)
                         .map_err(LockstepError::Encode)
                         .and_then(|len| {

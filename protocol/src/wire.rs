@@ -125,10 +125,31 @@ pub enum Notice {
     Hung { participant: u8 },
 }
 
+/// The circle a cache is known to lie in.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CacheHint {
+    pub cache: u8,
+    pub x_m: f32,
+    pub y_m: f32,
+    pub radius_m: f32,
+}
+
+/// What every participant is handed at landing: sent with tick 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Brief {
+    pub zone_m: f32,
+    pub lander: Pose,
+    pub hints: Vec<CacheHint>,
+    pub top_speed_mps: f32,
+    pub beacon_period_ticks: u32,
+}
+
 /// World → participant, once a tick.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tick<'a> {
     pub tick: u64,
+    /// Only on tick 0.
+    pub brief: Option<Brief>,
     pub sensors: SensorFrame,
     #[serde(borrow)]
     pub images: Option<Images<'a>>,
@@ -204,6 +225,7 @@ mod tests {
         let frame_bytes = [1u8, 2, 3];
         let down = Downstream::Tick(Tick {
             tick: 42,
+            brief: None,
             sensors: SensorFrame::default(),
             images: Some(Images { width: 10, height: 50, stereo: &image }),
             radio_in: vec![RadioFrame { sender: 1, seq: 9, class: MessageClass::Beacon, payload: &frame_bytes }],

@@ -1,1 +1,12 @@
+//! A rover: its brain as a pure participant of the lockstep. It knows the
+//! world only through the ticks it is handed and the others only through
+//! radio frames.
 
+pub mod controller;
+pub mod drive;
+
+pub use controller::{Controller, Noop};
+
+/// Half the spacing of the placeholder scout's search spiral: the goal
+/// camera's reach it plans with.
+pub const GOAL_CAMERA_SPACING_M: f32 = 8.0;

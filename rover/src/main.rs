@@ -1,1 +1,79 @@
-fn main() {}
+//! `bismarc-rover`: one rover process (scout or retrieval).
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use zenoh::Wait;
+
+use protocol::lockstep::{run_participant, Exit, Participant};
+use protocol::names::Role;
+use protocol::process::{init_tracing, shutdown_flag, CommonArgs, TransportArg};
+use protocol::transport::iceoryx::IceoryxTransport;
+use protocol::transport::zenoh::{self as zt, ZenohTransport};
+use rover::{Controller, Noop};
+
+/// A rover: runs its brain in the lockstep and talks to the others over the radio.
+#[derive(Debug, Parser)]
+#[command(name = "bismarc-rover", version)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Process name: scout, retrieval-1, …
+    #[arg(long)]
+    name: String,
+    /// Lockstep index (the fleet's order: scouts, retrieval rovers, lander).
+    #[arg(long)]
+    index: u8,
+    #[arg(long, value_parser = ["scout", "retrieval"])]
+    role: String,
+    /// Bench: answer every tick with an empty command.
+    #[arg(long, hide = true)]
+    noop: bool,
+}
+
+/// How long the world may say nothing before the rover gives up on it.
+const WORLD_SILENCE: Duration = Duration::from_secs(60);
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if let Err(e) = init_tracing(&args.common.run_dir, &args.name) {
+        eprintln!("bismarc-rover: cannot open the log: {e}");
+        return ExitCode::FAILURE;
+    }
+    let span = tracing::info_span!("rover", mission = %args.common.mission_id, rover = %args.name, role = %args.role);
+    let _enter = span.enter();
+    match run(&args) {
+        Ok(exit) => {
+            tracing::info!(?exit, "left the lockstep");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            tracing::error!(error = format!("{e:#}"), "rover failed");
+            eprintln!("bismarc-rover {}: {e:#}", args.name);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args) -> anyhow::Result<Exit> {
+    let shutdown = shutdown_flag()?;
+    let names = args.common.names();
+    let role = if args.role == "scout" { Role::Scout } else { Role::Retrieval };
+    let session = zt::open_session(&[], &args.common.zenoh_connect).context("cannot open the rover's zenoh session")?;
+    let _token = session.liveliness().declare_token(names.alive_key(&args.name)).wait().ok();
+    let mut brain: Box<dyn Participant> =
+        if args.noop { Box::new(Noop { index: args.index }) } else { Box::new(Controller::new(args.index, role)) };
+    let brain = brain.as_mut();
+    Ok(match args.common.transport {
+        TransportArg::Iceoryx2 => {
+            let t = IceoryxTransport::new(&args.name)?;
+            run_participant(&t, &names, args.index, &args.name, brain, &shutdown, WORLD_SILENCE)?
+        }
+        TransportArg::Zenoh => {
+            let t = ZenohTransport::new(session.clone());
+            run_participant(&t, &names, args.index, &args.name, brain, &shutdown, WORLD_SILENCE)?
+        }
+    })
+}

@@ -1,1 +1,13 @@
+//! The world: time master of the lockstep, owner of the zone, the rovers'
+//! bodies, their sensors and the radio ether. A rover knows the world only
+//! through the [`Tick`](protocol::wire::Tick)s it is handed.
 
+pub mod body;
+pub mod ether;
+pub mod map;
+pub mod mirror;
+pub mod shell;
+pub mod world;
+pub mod zone;
+
+pub use world::{World, WorldOptions};

@@ -1,1 +1,122 @@
-fn main() {}
+//! `bismarc-world`: the world process, time master of the lockstep.
+
+use std::io::Write;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use zenoh::Wait;
+
+use protocol::config::MissionConfig;
+use protocol::process::{init_tracing, shutdown_flag, CommonArgs, TransportArg};
+use protocol::transport::iceoryx::IceoryxTransport;
+use protocol::transport::zenoh::{self as zt, ZenohTransport};
+use world::mirror::ZenohMirror;
+use world::shell::{run_world, FrameMirror, ShellOptions};
+use world::{World, WorldOptions};
+
+/// The world: terrain, sensors, physics, clock and radio ether of one mission.
+#[derive(Debug, Parser)]
+#[command(name = "bismarc-world", version)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Mission seed: starts, cache sites, sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Simulated seconds per wall second (default: as fast as possible).
+    #[arg(long)]
+    pace: Option<f64>,
+    /// Bench: end after this many ticks.
+    #[arg(long, hide = true)]
+    bench_ticks: Option<u64>,
+    /// Bench: attach this many bytes of stereo payload to every tick.
+    #[arg(long, hide = true, default_value_t = 0)]
+    bench_payload: usize,
+    /// Bench: no lander station in the lockstep.
+    #[arg(long, hide = true)]
+    no_station: bool,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let config = match args.common.load_config() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("bismarc-world: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = init_tracing(&args.common.run_dir, "world") {
+        eprintln!("bismarc-world: cannot open the log: {e}");
+        return ExitCode::FAILURE;
+    }
+    let span = tracing::info_span!("world", mission = %args.common.mission_id, rover = "world", role = "world");
+    let _enter = span.enter();
+    match shutdown_flag().map_err(anyhow::Error::from).and_then(|s| run(&args, &config, &s)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = format!("{e:#}"), "world failed");
+            eprintln!("bismarc-world: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyhow::Result<()> {
+    let names = args.common.names();
+    let run_dir = &args.common.run_dir;
+    let session = zt::open_session(&["tcp/127.0.0.1:0".to_owned()], &args.common.zenoh_connect)
+        .context("cannot open the world's zenoh session")?;
+    let _token = session.liveliness().declare_token(names.alive_key("world")).wait().ok();
+    // The lander waits for this line before it starts the rovers.
+    println!("READY {}", serde_json::to_string(&zt::locators(&session))?);
+    std::io::stdout().flush()?;
+
+    let mut participants = config.participants();
+    if args.no_station {
+        participants.retain(|p| p.role != protocol::names::Role::Lander);
+    }
+    let senders: Vec<String> = participants.iter().map(|p| p.name.clone()).collect();
+    let options = WorldOptions {
+        seed: args.seed,
+        mirror: args.bench_ticks.is_none(),
+        bench_payload_bytes: args.bench_payload,
+        bench_ticks: args.bench_ticks,
+    };
+    let mut world = World::new(config, participants, options);
+    let mut mirror = ZenohMirror::new(&session, &names, &senders).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let events_path = run_dir.join("events.jsonl");
+    let mut events = std::io::BufWriter::new(
+        std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?,
+    );
+    let shell = ShellOptions {
+        pace: args.pace,
+        hang_timeout: Duration::from_secs_f64(config.supervision.hang_timeout_s),
+        startup_timeout: Duration::from_secs(60),
+    };
+    let mirror_ref: Option<&mut dyn FrameMirror> = if args.bench_ticks.is_none() { Some(&mut mirror) } else { None };
+    let stats = match args.common.transport {
+        TransportArg::Iceoryx2 => {
+            let t = IceoryxTransport::new("world")?;
+            run_world(&t, &names, &mut world, &shell, &mut events, mirror_ref, shutdown)?
+        }
+        TransportArg::Zenoh => {
+            let t = ZenohTransport::new(session.clone());
+            run_world(&t, &names, &mut world, &shell, &mut events, mirror_ref, shutdown)?
+        }
+    };
+    let summary = world.summary(stats.lockstep_wall.as_secs_f64());
+    let text = serde_json::to_vec_pretty(&summary)?;
+    std::fs::write(run_dir.join("world.json.tmp"), text)?;
+    std::fs::rename(run_dir.join("world.json.tmp"), run_dir.join("world.json"))?;
+    if args.bench_ticks.is_none() {
+        let file = std::fs::File::create(run_dir.join("map.png"))?;
+        world::map::write_map_png(&world, 768, std::io::BufWriter::new(file))?;
+    }
+    tracing::info!(ticks = stats.ticks, wall_s = stats.lockstep_wall.as_secs_f64(), rejected = stats.rejected, "world done");
+    Ok(())
+}

@@ -100,6 +100,36 @@ pub fn cleanup_dead_nodes() -> usize {
     cleaned
 }
 
+/// Removes iceoryx2's machine-wide node-counter segment from /dev/shm when
+/// no iceoryx2 node is left on this machine, so that a finished mission
+/// leaves nothing behind. The counter only seeds node ids that also carry
+/// the pid and the creation time, so a later node that makes it anew cannot
+/// collide with an older one.
+pub fn release_domain_if_idle() -> bool {
+    quiet_logs();
+    let config = iceoryx2::config::Config::global_config();
+    let mut others = 0;
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if !matches!(state, NodeState::Dead(_)) {
+            others += 1;
+        }
+        CallbackProgression::Continue
+    });
+    if others > 0 {
+        return false;
+    }
+    let prefix = config.global.prefix.to_string();
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else { return false };
+    let mut removed = false;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with(&prefix) && name.contains("_node.") && name.ends_with(".global_mgmt") {
+            removed |= std::fs::remove_file(entry.path()).is_ok();
+        }
+    }
+    removed
+}
+
 pub struct IceoryxOutbox {
     publisher: Publisher<ipc::Service, [u8], ()>,
     notifier: Notifier<ipc::Service>,

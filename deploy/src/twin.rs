@@ -1,0 +1,116 @@
+//! The in-process twin (`bismarc run --in-process`): the same world, rover
+//! and lander crates, the same lockstep code, one thread each over the
+//! in-memory transport. Same seed and config ⇒ the same `events.jsonl` as
+//! the multi-process run, byte for byte.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+use lander::report::{ProcessEntry, Report};
+use lander::station::{MissionRecord, Station};
+use protocol::config::{MissionConfig, ParticipantSpec};
+use protocol::lockstep::{run_participant, Participant};
+use protocol::names::{MissionNames, Role};
+use protocol::transport::memory::MemoryTransport;
+use rover::Controller;
+use world::shell::{run_world, RunStats, ShellOptions};
+use world::{World, WorldOptions};
+
+/// How long a participant thread waits on a silent world before giving up.
+const WORLD_SILENCE: Duration = Duration::from_secs(60);
+
+/// Runs a lockstep of `world` and `brains` in threads; returns the world
+/// (for its summary) and the lockstep figures.
+pub fn run_threads(
+    names: &MissionNames,
+    mut world: World,
+    brains: Vec<(u8, String, Box<dyn Participant + Send>)>,
+    shell: &ShellOptions,
+    events: &mut (dyn std::io::Write + Send),
+    shutdown: &Arc<AtomicBool>,
+) -> anyhow::Result<(World, RunStats)> {
+    let hub = MemoryTransport::new();
+    std::thread::scope(|scope| {
+        let mut handles = Vec::new();
+        for (index, name, mut brain) in brains {
+            let hub = hub.clone();
+            let shutdown = Arc::clone(shutdown);
+            handles.push(scope.spawn(move || {
+                run_participant(&hub, names, index, &name, brain.as_mut(), &shutdown, WORLD_SILENCE)
+                    .with_context(|| format!("participant {name}"))
+            }));
+        }
+        let stats = run_world(&hub, names, &mut world, shell, events, None, shutdown)?;
+        for h in handles {
+            h.join().map_err(|_| anyhow::anyhow!("a participant thread panicked"))??;
+        }
+        Ok((world, stats))
+    })
+}
+
+/// The brain of each participant of the mission.
+pub fn mission_brains(participants: &[ParticipantSpec], record: Option<Station>) -> Vec<(u8, String, Box<dyn Participant + Send>)> {
+    let mut station = record;
+    participants
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let brain: Box<dyn Participant + Send> = match p.role {
+                Role::Lander => Box::new(station.take().unwrap_or_else(|| Station::new(i as u8, participants.to_vec()))),
+                role => Box::new(Controller::new(i as u8, role)),
+            };
+            (i as u8, p.name.clone(), brain)
+        })
+        .collect()
+}
+
+pub fn run_in_process(seed: u64, pace: Option<f64>, config: &MissionConfig, mission_id: &str, run_dir: &Path) -> anyhow::Result<Report> {
+    let started = Instant::now();
+    let shutdown = protocol::process::shutdown_flag()?;
+    crate::run::prepare_run_dir(run_dir, config)?;
+    let names = MissionNames::new(mission_id);
+    let participants = config.participants();
+    let world = World::new(config, participants.clone(), WorldOptions { seed, ..WorldOptions::default() });
+    let shell = ShellOptions {
+        pace,
+        hang_timeout: Duration::from_secs_f64(config.supervision.hang_timeout_s),
+        startup_timeout: Duration::from_secs(60),
+    };
+    let events_path = run_dir.join("events.jsonl");
+    let mut events = std::io::BufWriter::new(std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?);
+    let (record_tx, record_rx) = std::sync::mpsc::channel::<MissionRecord>();
+    let station = Station::new((participants.len() - 1) as u8, participants.clone()).with_record_sink(move |r| {
+        let _ = record_tx.send(r.clone());
+    });
+    let brains = mission_brains(&participants, Some(station));
+    let (world, stats) = run_threads(&names, world, brains, &shell, &mut events, &shutdown)?;
+    let record = record_rx.try_iter().last().unwrap_or_default();
+    let map = std::fs::File::create(run_dir.join("map.png"))?;
+    world::map::write_map_png(&world, 768, std::io::BufWriter::new(map))?;
+    let pid = std::process::id() as i32;
+    let processes = vec![ProcessEntry {
+        role: "bismarc".into(),
+        name: "bismarc".into(),
+        pid,
+        exit: None,
+        peak_rss_bytes: lander::supervisor::peak_rss_bytes(pid).unwrap_or(0),
+    }];
+    let interrupted = shutdown.load(std::sync::atomic::Ordering::Relaxed);
+    let report = Report::new(
+        mission_id,
+        seed,
+        "memory",
+        config,
+        Some(world.summary(stats.lockstep_wall.as_secs_f64())),
+        record,
+        processes,
+        started.elapsed().as_secs_f64(),
+        interrupted,
+    );
+    report.write(&run_dir.join("report.json"))?;
+    Ok(report)
+}

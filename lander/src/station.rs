@@ -1,0 +1,176 @@
+//! The lander's radio station: a lockstep participant that does not move.
+//! It hears every rover, keeps the mission record, and dispatches.
+//!
+//! PLACEHOLDER: replaced by "Radio and mission control" (the paper's §5
+//! strategy as an FFH, impatience). Until then: every cache the scout
+//! reports goes to the first idle retrieval rover; when the scout is done and
+//! every reported cache is home, everyone is sent home.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::mpsc::Sender;
+
+use protocol::config::ParticipantSpec;
+use protocol::event::EventKind;
+use protocol::link::Transmitter;
+use protocol::lockstep::Participant;
+use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
+use protocol::names::Role;
+use protocol::wire::{Command, Notice, Tick};
+
+/// The durable facts of the mission as the lander heard them.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MissionRecord {
+    /// Cache → where the scout reported it.
+    pub found: BTreeMap<u8, (f32, f32)>,
+    /// Cache → which rover picked it up.
+    pub acquired: BTreeMap<u8, String>,
+    /// Caches brought home.
+    pub returned: BTreeSet<u8>,
+}
+
+pub struct Station {
+    index: u8,
+    participants: Vec<ParticipantSpec>,
+    record: MissionRecord,
+    /// Caches reported but not yet given to a rover.
+    queue: Vec<u8>,
+    /// Retrieval rover index → the cache it is busy with.
+    busy: BTreeMap<u8, u8>,
+    scouts_done: BTreeSet<u8>,
+    sent_home: bool,
+    radio: Transmitter,
+    events: Vec<EventKind>,
+    /// Where notices about the lockstep go (the supervisor), if anywhere.
+    notices: Option<Sender<Notice>>,
+    /// Called whenever the record changes, to make it durable.
+    on_record: Option<Box<dyn FnMut(&MissionRecord) + Send>>,
+}
+
+impl Station {
+    pub fn new(index: u8, participants: Vec<ParticipantSpec>) -> Self {
+        Self {
+            index,
+            participants,
+            record: MissionRecord::default(),
+            queue: Vec::new(),
+            busy: BTreeMap::new(),
+            scouts_done: BTreeSet::new(),
+            sent_home: false,
+            radio: Transmitter::default(),
+            events: Vec::new(),
+            notices: None,
+            on_record: None,
+        }
+    }
+
+    /// Forwards the world's notices (e.g. a hung participant) to `tx`.
+    pub fn with_notices(mut self, tx: Sender<Notice>) -> Self {
+        self.notices = Some(tx);
+        self
+    }
+
+    /// Persists the mission record through `f` whenever it changes.
+    pub fn with_record_sink(mut self, f: impl FnMut(&MissionRecord) + Send + 'static) -> Self {
+        self.on_record = Some(Box::new(f));
+        self
+    }
+
+    pub fn record(&self) -> &MissionRecord {
+        &self.record
+    }
+
+    fn role(&self, p: u8) -> Option<Role> {
+        self.participants.get(usize::from(p)).map(|s| s.role)
+    }
+
+    fn hear(&mut self, sender: u8, message: RadioMessage) -> bool {
+        match message {
+            RadioMessage::CacheFound { cache, x_m, y_m } => {
+                if self.record.found.insert(cache, (x_m, y_m)).is_none() {
+                    self.queue.push(cache);
+                    return true;
+                }
+            }
+            RadioMessage::Acquisition { cache, .. } => {
+                let name = self.participants.get(usize::from(sender)).map(|p| p.name.clone()).unwrap_or_default();
+                return self.record.acquired.insert(cache, name).is_none();
+            }
+            RadioMessage::Return { cache } => {
+                self.busy.remove(&sender);
+                return self.record.returned.insert(cache);
+            }
+            RadioMessage::Beacon { activity: RoverActivity::Done, .. } if self.role(sender) == Some(Role::Scout) => {
+                self.scouts_done.insert(sender);
+            }
+            _ => {}
+        }
+        false
+    }
+
+    fn dispatch(&mut self) {
+        while let Some(&cache) = self.queue.first() {
+            let idle = self
+                .participants
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i as u8, p))
+                .find(|(i, p)| p.role == Role::Retrieval && !self.busy.contains_key(i));
+            let Some((rover, spec)) = idle else { return };
+            let name = spec.name.clone();
+            self.queue.remove(0);
+            self.busy.insert(rover, cache);
+            let (x_m, y_m) = self.record.found[&cache];
+            self.send(&RadioMessage::Dispatch { to: rover, order: DispatchOrder::Retrieve { cache, x_m, y_m } });
+            self.events.push(EventKind::Dispatched { rover: name, cache: Some(cache) });
+        }
+    }
+
+    fn send(&mut self, message: &RadioMessage) {
+        if let Err(e) = self.radio.queue(message) {
+            tracing::error!(error = %e, "cannot queue a radio message");
+        }
+    }
+}
+
+impl Participant for Station {
+    fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
+        self.radio.clear();
+        self.events.clear();
+        if let Some(tx) = &self.notices {
+            for n in &tick.notices {
+                let _ = tx.send(*n);
+            }
+        }
+        let mut changed = false;
+        for frame in &tick.radio_in {
+            match RadioMessage::decode(frame.payload) {
+                Ok(m) => changed |= self.hear(frame.sender, m),
+                Err(e) => tracing::debug!(sender = frame.sender, error = %e, "rejected a radio frame"),
+            }
+        }
+        if changed {
+            if let Some(f) = &mut self.on_record {
+                f(&self.record);
+            }
+        }
+        self.dispatch();
+        let scouts = self.participants.iter().filter(|p| p.role == Role::Scout).count();
+        let all_home = self.queue.is_empty() && self.busy.is_empty();
+        if !self.sent_home && self.scouts_done.len() == scouts && all_home {
+            self.sent_home = true;
+            for (i, p) in self.participants.clone().iter().enumerate() {
+                if p.role == Role::Retrieval {
+                    self.send(&RadioMessage::Dispatch { to: i as u8, order: DispatchOrder::GoHome });
+                    self.events.push(EventKind::Dispatched { rover: p.name.clone(), cache: None });
+                }
+            }
+        }
+        Command {
+            tick: tick.tick,
+            participant: self.index,
+            radio_out: self.radio.frames(self.index),
+            events: self.events.clone(),
+            ..Command::default()
+        }
+    }
+}

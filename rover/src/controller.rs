@@ -1,0 +1,228 @@
+//! The rover's decision loop for both roles.
+//!
+//! PLACEHOLDER: replaced by "Rover brain: the paper's three levels (wavelet →
+//! FSOFM → FFH)". Until then a scout drives to each cache's hint circle and
+//! spirals until its goal camera sees the cache, then reports it; a retrieval
+//! rover waits for the lander's dispatch, fetches the cache and brings it home.
+
+use protocol::event::EventKind;
+use protocol::link::Transmitter;
+use protocol::lockstep::Participant;
+use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
+use protocol::names::Role;
+use protocol::wire::{ArmAction, Brief, Command, DriveCommand, Tick};
+
+use crate::drive;
+
+const ARRIVE_M: f32 = 1.0;
+const HOME_M: f32 = 2.0;
+
+#[derive(Debug, Clone, PartialEq)]
+enum Task {
+    /// Scout: searching the hint circle of `hint`, at waypoint `next` of `route`.
+    Search { hint: usize, route: Vec<(f32, f32)>, next: usize },
+    /// Retrieval: waiting at the lander for an order.
+    Wait,
+    /// Retrieval: driving to a cache to pick it up.
+    Fetch { cache: u8, x_m: f32, y_m: f32 },
+    /// Carrying `cache` to the lander.
+    Carry { cache: u8 },
+    Home,
+    Done,
+}
+
+/// One rover's controller: a pure state machine, one tick in, one command out.
+pub struct Controller {
+    index: u8,
+    role: Role,
+    brief: Option<Brief>,
+    task: Task,
+    reported: Vec<bool>,
+    activity: RoverActivity,
+    radio: Transmitter,
+    events: Vec<EventKind>,
+}
+
+impl Controller {
+    pub fn new(index: u8, role: Role) -> Self {
+        Self {
+            index,
+            role,
+            brief: None,
+            task: Task::Wait,
+            reported: Vec::new(),
+            activity: RoverActivity::Idle,
+            radio: Transmitter::default(),
+            events: Vec::new(),
+        }
+    }
+
+    fn send(&mut self, message: &RadioMessage) {
+        if let Err(e) = self.radio.queue(message) {
+            tracing::error!(error = %e, "cannot queue a radio message");
+        }
+    }
+
+    fn next_search(&self, from: usize) -> Task {
+        let Some(brief) = &self.brief else { return Task::Done };
+        let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
+        match brief.hints.iter().enumerate().skip(from).find(|(i, _)| !self.reported[*i]) {
+            Some((i, h)) => Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 },
+            None => Task::Home,
+        }
+    }
+
+    fn handle_radio(&mut self, tick: &Tick<'_>) {
+        for frame in &tick.radio_in {
+            let Ok(message) = RadioMessage::decode(frame.payload) else {
+                tracing::debug!(sender = frame.sender, "rejected a radio frame");
+                continue;
+            };
+            if let RadioMessage::Dispatch { to, order } = message {
+                if to != self.index {
+                    continue;
+                }
+                match order {
+                    DispatchOrder::Retrieve { cache, x_m, y_m } if self.task == Task::Wait => {
+                        self.task = Task::Fetch { cache, x_m, y_m };
+                    }
+                    DispatchOrder::GoHome if matches!(self.task, Task::Wait | Task::Search { .. }) => {
+                        self.task = Task::Home;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    fn decide(&mut self, tick: &Tick<'_>) -> (DriveCommand, ArmAction) {
+        let s = tick.sensors;
+        let top = self.brief.as_ref().map_or(0.3, |b| b.top_speed_mps);
+        let lander = s.lander;
+        // A scout reports every cache its goal camera sees.
+        if self.role == Role::Scout {
+            if let Some(goal) = s.goal {
+                let c = usize::from(goal.cache);
+                if c < self.reported.len() && !self.reported[c] {
+                    self.reported[c] = true;
+                    let a = s.pose.heading_rad + goal.bearing_rad;
+                    let (x_m, y_m) = (s.pose.x_m + goal.range_m * a.sin(), s.pose.y_m + goal.range_m * a.cos());
+                    self.events.push(EventKind::CacheSighted { cache: goal.cache, x_m: round_cm(x_m), y_m: round_cm(y_m) });
+                    self.send(&RadioMessage::CacheFound { cache: goal.cache, x_m, y_m });
+                    if matches!(self.task, Task::Search { hint, .. } if hint == c) {
+                        self.task = self.next_search(0);
+                    }
+                    return (DriveCommand::default(), ArmAction::DeployBeacon);
+                }
+            }
+        }
+        match &mut self.task {
+            Task::Search { hint, route, next } => {
+                let hint = *hint;
+                if let Some(&(x, y)) = route.get(*next) {
+                    if drive::distance(s.pose, x, y) < ARRIVE_M {
+                        *next += 1;
+                    }
+                    (drive::toward(s.pose, x, y, top), ArmAction::None)
+                } else {
+                    // Searched the whole circle without a sighting: next site.
+                    self.task = self.next_search(hint + 1);
+                    (DriveCommand::default(), ArmAction::None)
+                }
+            }
+            Task::Fetch { cache, x_m, y_m } => {
+                if s.carrying == Some(*cache) {
+                    let cache = *cache;
+                    self.send(&RadioMessage::Acquisition { cache, pose: s.pose });
+                    self.task = Task::Carry { cache };
+                    (DriveCommand::default(), ArmAction::None)
+                } else if drive::distance(s.pose, *x_m, *y_m) < ARRIVE_M {
+                    (DriveCommand::default(), ArmAction::PickUp)
+                } else {
+                    (drive::toward(s.pose, *x_m, *y_m, top), ArmAction::None)
+                }
+            }
+            Task::Carry { cache } => {
+                if s.carrying.is_none() {
+                    let cache = *cache;
+                    self.send(&RadioMessage::Return { cache });
+                    self.task = Task::Wait;
+                    (DriveCommand::default(), ArmAction::None)
+                } else if drive::distance(s.pose, lander.x_m, lander.y_m) < HOME_M {
+                    (DriveCommand::default(), ArmAction::Drop)
+                } else {
+                    (drive::toward(s.pose, lander.x_m, lander.y_m, top), ArmAction::None)
+                }
+            }
+            Task::Home => {
+                if drive::distance(s.pose, lander.x_m, lander.y_m) < HOME_M {
+                    self.task = Task::Done;
+                    (DriveCommand::default(), ArmAction::None)
+                } else {
+                    (drive::toward(s.pose, lander.x_m, lander.y_m, top), ArmAction::None)
+                }
+            }
+            Task::Wait | Task::Done => (DriveCommand::default(), ArmAction::None),
+        }
+    }
+
+    fn activity(&self) -> RoverActivity {
+        match self.task {
+            Task::Search { .. } => RoverActivity::Searching,
+            Task::Wait => RoverActivity::Idle,
+            Task::Fetch { .. } => RoverActivity::Approaching,
+            Task::Carry { .. } => RoverActivity::Carrying,
+            Task::Home => RoverActivity::Homing,
+            Task::Done => RoverActivity::Done,
+        }
+    }
+}
+
+impl Participant for Controller {
+    fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
+        self.radio.clear();
+        self.events.clear();
+        if let Some(brief) = &tick.brief {
+            self.reported = vec![false; brief.hints.len()];
+            self.brief = Some(brief.clone());
+            self.task = if self.role == Role::Scout { self.next_search(0) } else { Task::Wait };
+        }
+        self.handle_radio(tick);
+        let (drive, arm) = self.decide(tick);
+        let activity = self.activity();
+        let period = self.brief.as_ref().map_or(100, |b| u64::from(b.beacon_period_ticks));
+        if activity != self.activity || tick.tick % period == u64::from(self.index) % period {
+            if activity != self.activity {
+                self.events.push(EventKind::ActivityChanged { activity });
+                self.activity = activity;
+            }
+            let s = tick.sensors;
+            self.send(&RadioMessage::Beacon { role: self.role, pose: s.pose, activity, battery: s.battery });
+        }
+        Command {
+            tick: tick.tick,
+            participant: self.index,
+            drive,
+            arm,
+            want_images: false,
+            radio_out: self.radio.frames(self.index),
+            events: self.events.clone(),
+            done: activity == RoverActivity::Done,
+        }
+    }
+}
+
+fn round_cm(v: f32) -> f64 {
+    (f64::from(v) * 100.0).round() / 100.0
+}
+
+/// The bench's stand-in brain: answers every tick with an empty command.
+pub struct Noop {
+    pub index: u8,
+}
+
+impl Participant for Noop {
+    fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
+        Command { tick: tick.tick, participant: self.index, ..Command::default() }
+    }
+}

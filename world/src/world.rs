@@ -1,0 +1,434 @@
+//! The world's pure core: it owns the clock, the zone, every rover's body and
+//! the radio ether. Per tick: hand each participant its [`Tick`], stage each
+//! participant's [`Command`] (order does not matter), then [`World::advance`].
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use protocol::clock::{tick_to_seconds, TICK_SECONDS};
+use protocol::config::{MissionConfig, ParticipantSpec};
+use protocol::event::{DeathCause, EventKind, MissionEvent, Outcome};
+use protocol::messages::Pose;
+use protocol::names::Role;
+use protocol::report::{RoverFate, WorldSummary};
+use protocol::wire::{ArmAction, Brief, CacheHint, Command, DriveCommand, GoalSighting, Images, Notice, SensorFrame, Tick};
+
+use crate::body::Body;
+use crate::ether::Ether;
+use crate::zone::{CacheState, Zone};
+
+/// How close a rover must be to pick a cache up, or to the lander to drop it home.
+const PICK_UP_RANGE_M: f64 = 1.5;
+const HOME_RANGE_M: f64 = 3.0;
+/// Source name of the world's own events.
+pub const WORLD_SOURCE: &str = "world";
+
+/// How a world is run (not part of the mission's configuration).
+#[derive(Debug, Clone, Default)]
+pub struct WorldOptions {
+    /// Mission seed: starts, cache sites, sensor noise.
+    pub seed: u64,
+    /// Keep every frame of a tick for the zenoh mirror.
+    pub mirror: bool,
+    /// Bench only: attach a stereo payload of this many bytes to every tick.
+    pub bench_payload_bytes: usize,
+    /// Bench only: end after this many ticks instead of the mission's end.
+    pub bench_ticks: Option<u64>,
+}
+
+/// What a participant asked for this tick.
+#[derive(Debug, Clone, Copy, Default)]
+struct Staged {
+    drive: DriveCommand,
+    arm: ArmAction,
+    done: bool,
+}
+
+pub struct World {
+    config: MissionConfig,
+    options: WorldOptions,
+    participants: Vec<ParticipantSpec>,
+    zone: Zone,
+    /// One per participant; `None` for the lander's radio station.
+    bodies: Vec<Option<Body>>,
+    /// Participants out of the lockstep, with the tick and cause.
+    gone: Vec<Option<(u64, DeathCause)>>,
+    staged: Vec<Staged>,
+    ether: Ether,
+    tick: u64,
+    max_ticks: u64,
+    brief: Brief,
+    /// This tick's events, stamped; `seqs[i]` per participant, the world last.
+    events: Vec<MissionEvent>,
+    seqs: Vec<u32>,
+    notices: Vec<Notice>,
+    bench_payload: Vec<u8>,
+    ended: Option<Outcome>,
+}
+
+impl World {
+    pub fn new(config: &MissionConfig, participants: Vec<ParticipantSpec>, options: WorldOptions) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+        let zone = Zone::generate(config, &mut rng);
+        let bodies = participants
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                (p.role != Role::Lander).then(|| {
+                    // Rovers stand in a row beside the lander, facing north.
+                    Body::new(zone.lander_x_m + 2.0 * (i as f64 + 1.0), zone.lander_y_m, 0.0)
+                })
+            })
+            .collect();
+        let n = participants.len();
+        let brief = Brief {
+            zone_m: zone.size_m as f32,
+            lander: Pose { x_m: zone.lander_x_m as f32, y_m: zone.lander_y_m as f32, heading_rad: 0.0 },
+            hints: zone
+                .caches
+                .iter()
+                .enumerate()
+                .map(|(i, c)| CacheHint {
+                    cache: i as u8,
+                    x_m: c.hint_x_m as f32,
+                    y_m: c.hint_y_m as f32,
+                    radius_m: config.mission.cache_hint_radius_m as f32,
+                })
+                .collect(),
+            top_speed_mps: config.rover.top_speed_mps as f32,
+            beacon_period_ticks: (config.rover.beacon_period_s / TICK_SECONDS).round().max(1.0) as u32,
+        };
+        let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
+        let mut world = Self {
+            ether: Ether::new(n, config.radio.bit_rate_bps, config.radio.max_backlog_s, options.mirror),
+            config: config.clone(),
+            bench_payload: vec![0x5a; options.bench_payload_bytes],
+            options,
+            participants,
+            zone,
+            bodies,
+            gone: vec![None; n],
+            staged: vec![Staged::default(); n],
+            tick: 0,
+            max_ticks,
+            brief,
+            events: Vec::new(),
+            seqs: vec![0; n + 1],
+            notices: Vec::new(),
+            ended: None,
+        };
+        world.world_event(EventKind::MissionStarted {
+            seed: world.options.seed,
+            zone_m: world.zone.size_m,
+            caches: world.config.mission.caches,
+            participants: world.participants.iter().map(|p| p.name.clone()).collect(),
+        });
+        for (i, c) in world.zone.caches.clone().iter().enumerate() {
+            world.world_event(EventKind::CachePlaced {
+                cache: i as u8,
+                x_m: round_cm(c.x_m),
+                y_m: round_cm(c.y_m),
+                hint_x_m: round_cm(c.hint_x_m),
+                hint_y_m: round_cm(c.hint_y_m),
+                hint_radius_m: world.config.mission.cache_hint_radius_m,
+            });
+        }
+        world.ether.begin_tick(0);
+        world
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn participants(&self) -> &[ParticipantSpec] {
+        &self.participants
+    }
+
+    /// Whether participant `p` is still in the lockstep.
+    pub fn in_lockstep(&self, p: u8) -> bool {
+        self.gone[usize::from(p)].is_none()
+    }
+
+    /// The mission's end, once reached.
+    pub fn ended(&self) -> Option<Outcome> {
+        self.ended
+    }
+
+    /// The tick participant `p` gets now.
+    pub fn tick_for(&self, p: u8) -> Tick<'_> {
+        let i = usize::from(p);
+        let sensors = match &self.bodies[i] {
+            Some(body) => self.sense(body),
+            None => SensorFrame { pose: self.brief.lander, lander: self.brief.lander, battery: 1.0, daylight: true, ..SensorFrame::default() },
+        };
+        let images = (!self.bench_payload.is_empty())
+            .then(|| Images { width: 256, height: (self.bench_payload.len() / 512) as u16, stereo: &self.bench_payload });
+        let is_station = self.participants[i].role == Role::Lander;
+        Tick {
+            tick: self.tick,
+            brief: (self.tick == 0).then(|| self.brief.clone()),
+            sensors,
+            images,
+            radio_in: self.ether.frames_for(p).collect(),
+            notices: if is_station { self.notices.clone() } else { Vec::new() },
+        }
+    }
+
+    fn sense(&self, body: &Body) -> SensorFrame {
+        let range = self.config.rover.goal_camera_range_m;
+        let goal = self
+            .zone
+            .caches
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.state == CacheState::Lying)
+            .map(|(i, c)| (i, body.distance_to(c.x_m, c.y_m), c))
+            .filter(|(_, d, _)| *d <= range)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, d, c)| GoalSighting {
+                cache: i as u8,
+                range_m: d as f32,
+                bearing_rad: body.bearing_to(c.x_m, c.y_m) as f32,
+            });
+        SensorFrame {
+            pose: Pose { x_m: body.x_m as f32, y_m: body.y_m as f32, heading_rad: body.heading_rad as f32 },
+            lander: self.brief.lander,
+            speed_mps: body.speed_mps as f32,
+            battery: 1.0,
+            carrying: body.carrying,
+            goal,
+            daylight: true,
+        }
+    }
+
+    /// Takes participant `p`'s command for this tick. Staging is independent
+    /// of the order commands arrive in; [`World::advance`] applies them in
+    /// participant order.
+    pub fn stage(&mut self, p: u8, command: &Command<'_>) {
+        let i = usize::from(p);
+        if self.gone[i].is_some() || command.tick != self.tick {
+            return;
+        }
+        self.staged[i] = Staged { drive: command.drive, arm: command.arm, done: command.done };
+        for frame in &command.radio_out {
+            self.ether.transmit(self.tick, p, frame);
+        }
+        for kind in &command.events {
+            self.push_event(i, kind.clone());
+        }
+    }
+
+    /// Participant `p` left the lockstep at this tick (its process died or hung).
+    pub fn mark_gone(&mut self, p: u8, cause: DeathCause) {
+        let i = usize::from(p);
+        if self.gone[i].is_some() {
+            return;
+        }
+        self.gone[i] = Some((self.tick, cause));
+        self.staged[i] = Staged::default();
+        if let Some(body) = &mut self.bodies[i] {
+            body.death = Some((self.tick, cause));
+            if let Some(c) = body.carrying.take() {
+                self.zone.caches[usize::from(c)].state = CacheState::Lying;
+            }
+        }
+        if cause == DeathCause::Hung {
+            self.notices.push(Notice::Hung { participant: p });
+        }
+        let rover = self.participants[i].name.clone();
+        self.world_event(EventKind::RoverDied { rover, cause });
+    }
+
+    /// Ends the mission now with `outcome` (the user stopped it).
+    pub fn stop(&mut self, outcome: Outcome) {
+        if self.ended.is_none() {
+            self.finish(outcome);
+        }
+    }
+
+    /// Applies the staged commands, moves every body, checks the mission's
+    /// end, and returns this tick's events ordered (tick, source, seq).
+    pub fn advance(&mut self) -> &[MissionEvent] {
+        let dt = TICK_SECONDS;
+        let top = self.config.rover.top_speed_mps;
+        for i in 0..self.participants.len() {
+            let staged = self.staged[i];
+            let Some(body) = self.bodies[i].as_mut() else { continue };
+            body.drive(self.tick, staged.drive, top, dt, self.zone.size_m);
+            if let Some(c) = body.carrying {
+                let cache = &mut self.zone.caches[usize::from(c)];
+                cache.x_m = body.x_m;
+                cache.y_m = body.y_m;
+            }
+            if body.alive() {
+                self.apply_arm(i, staged.arm);
+            }
+        }
+        if self.ended.is_none() {
+            self.check_end();
+        }
+        self.notices.clear();
+        self.ether.end_tick(self.tick);
+        MissionEvent::sort(&mut self.events);
+        &self.events
+    }
+
+    /// Starts the next tick: clears the last tick's events and staged commands.
+    pub fn next_tick(&mut self) {
+        self.events.clear();
+        for s in &mut self.staged {
+            s.arm = ArmAction::None;
+        }
+        self.tick += 1;
+        self.ether.begin_tick(self.tick);
+    }
+
+    /// Frames put on the air this tick, for the mirror.
+    pub fn sent_this_tick(&self) -> &[crate::ether::AirFrame] {
+        self.ether.sent_this_tick()
+    }
+
+    fn apply_arm(&mut self, i: usize, arm: ArmAction) {
+        let name = self.participants[i].name.clone();
+        let Some(body) = self.bodies[i].as_mut() else { return };
+        match arm {
+            ArmAction::None => {}
+            ArmAction::PickUp if body.carrying.is_none() => {
+                let nearest = self
+                    .zone
+                    .caches
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.state == CacheState::Lying)
+                    .map(|(k, c)| (k, body.distance_to(c.x_m, c.y_m)))
+                    .filter(|(_, d)| *d <= PICK_UP_RANGE_M)
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((k, _)) = nearest {
+                    self.zone.caches[k].state = CacheState::Carried(i as u8);
+                    body.carrying = Some(k as u8);
+                    self.world_event(EventKind::CachePicked { cache: k as u8, rover: name });
+                }
+            }
+            ArmAction::PickUp => {}
+            ArmAction::Drop => {
+                let Some(k) = body.carrying.take() else { return };
+                let home = body.distance_to(self.zone.lander_x_m, self.zone.lander_y_m) <= HOME_RANGE_M;
+                let cache = &mut self.zone.caches[usize::from(k)];
+                if home {
+                    cache.state = CacheState::Returned;
+                    self.world_event(EventKind::CacheReturned { cache: k, rover: name });
+                } else {
+                    cache.state = CacheState::Lying;
+                }
+            }
+            ArmAction::DeployBeacon => {
+                let (x, y) = (body.x_m, body.y_m);
+                let near = self
+                    .zone
+                    .caches
+                    .iter()
+                    .position(|c| c.state == CacheState::Lying && (c.x_m - x).hypot(c.y_m - y) <= self.config.rover.goal_camera_range_m);
+                if let Some(k) = near {
+                    self.world_event(EventKind::BeaconDeployed { cache: k as u8, x_m: round_cm(x), y_m: round_cm(y) });
+                }
+            }
+        }
+    }
+
+    fn returned(&self) -> u32 {
+        self.zone.caches.iter().filter(|c| c.state == CacheState::Returned).count() as u32
+    }
+
+    fn check_end(&mut self) {
+        let total = self.zone.caches.len() as u32;
+        let returned = self.returned();
+        let rovers = self.participants.iter().enumerate().filter(|(_, p)| p.role != Role::Lander);
+        let (mut alive, mut done) = (0, 0);
+        for (i, _) in rovers {
+            if self.gone[i].is_none() {
+                alive += 1;
+                done += usize::from(self.staged[i].done);
+            }
+        }
+        if self.options.bench_ticks.is_some() {
+            if self.tick + 1 >= self.max_ticks {
+                self.finish(Outcome::Success);
+            }
+        } else if alive == 0 || done == alive {
+            self.finish(Outcome::from_counts(returned, total));
+        } else if self.tick + 1 >= self.max_ticks {
+            self.finish(if returned == total { Outcome::Success } else { Outcome::Timeout });
+        }
+    }
+
+    fn finish(&mut self, outcome: Outcome) {
+        self.ended = Some(outcome);
+        let caches_returned = self.returned();
+        let caches_total = self.zone.caches.len() as u32;
+        self.world_event(EventKind::MissionEnded { outcome, caches_returned, caches_total });
+    }
+
+    fn world_event(&mut self, kind: EventKind) {
+        let source = self.participants.len();
+        self.push_event(source, kind);
+    }
+
+    fn push_event(&mut self, source: usize, kind: EventKind) {
+        let name = self.participants.get(source).map_or(WORLD_SOURCE, |p| p.name.as_str());
+        let seq = self.seqs[source];
+        self.seqs[source] += 1;
+        self.events.push(MissionEvent::new(self.tick, name, seq, kind));
+    }
+
+    /// The world's account of the mission so far.
+    pub fn summary(&self, lockstep_wall_seconds: f64) -> WorldSummary {
+        let ticks = self.tick + 1;
+        let rovers = self
+            .participants
+            .iter()
+            .zip(&self.bodies)
+            .filter_map(|(p, b)| b.as_ref().map(|b| (p, b)))
+            .map(|(p, b)| RoverFate {
+                name: p.name.clone(),
+                role: p.role,
+                fate: if b.alive() { "alive" } else { "dead" }.to_owned(),
+                cause: b.death.map(|(_, c)| c),
+                died_at_s: b.death.map(|(t, _)| tick_to_seconds(t)),
+                distance_m: b.distance_m,
+            })
+            .collect();
+        WorldSummary {
+            outcome: self.ended.unwrap_or(Outcome::Interrupted),
+            caches_total: self.zone.caches.len() as u32,
+            caches_returned: self.returned(),
+            ticks,
+            sim_seconds: tick_to_seconds(ticks),
+            lockstep_wall_seconds,
+            rovers,
+            radio: self
+                .participants
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (p.name.clone(), self.ether.report(i as u8)))
+                .collect(),
+        }
+    }
+
+    /// What map.png draws: the zone, caches and every rover's path.
+    pub fn zone(&self) -> &Zone {
+        &self.zone
+    }
+
+    pub fn hint_radius_m(&self) -> f64 {
+        self.config.mission.cache_hint_radius_m
+    }
+
+    pub fn paths(&self) -> impl Iterator<Item = (&ParticipantSpec, &Body)> {
+        self.participants.iter().zip(&self.bodies).filter_map(|(p, b)| b.as_ref().map(|b| (p, b)))
+    }
+}
+
+fn round_cm(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
