@@ -25,8 +25,6 @@ use world::{World, WorldOptions};
 
 use crate::cli::{BenchArgs, BenchEchoArgs};
 
-/// The frame every tick carries in the bench: one stereo pair's worth.
-const FRAME_BYTES: usize = 64 * 1024;
 const REPLY_BYTES: usize = 64;
 const ROVERS: usize = 3;
 
@@ -37,14 +35,22 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             eprintln!("bench: {what}…");
         }
     };
-    progress("raw iceoryx2 fan-out");
-    let (fanout_mean, fanout_median) = fanout(args.round_trips)?;
-    progress("lockstep, multi-process, iceoryx2");
-    let multi = lockstep_processes(args.ticks, "iceoryx2")?;
+    let frame = args.frame_bytes.max(2);
+    // The host's noise is larger than the effect measured: alternate the two
+    // measurements the ratio compares, and take the median of each.
+    let (mut fanouts, mut fanout_medians, mut multis) = (Vec::new(), Vec::new(), Vec::new());
+    for round in 1..=ROUNDS {
+        progress(&format!("round {round}/{ROUNDS}: raw iceoryx2 fan-out, then the multi-process lockstep"));
+        let (mean, median) = fanout(args.round_trips / ROUNDS, frame)?;
+        fanouts.push(mean);
+        fanout_medians.push(median);
+        multis.push(lockstep_processes(args.ticks / ROUNDS, "iceoryx2", frame)?);
+    }
+    let (fanout_mean, fanout_median, multi) = (median(&mut fanouts), median(&mut fanout_medians), median(&mut multis));
     progress("lockstep, in-process");
-    let inproc = lockstep_in_process(args.ticks)?;
+    let inproc = lockstep_in_process(args.ticks, frame)?;
     progress("lockstep, multi-process, zenoh");
-    let zenoh = lockstep_processes(args.ticks / 4, "zenoh")?;
+    let zenoh = lockstep_processes(args.ticks / 4, "zenoh", frame)?;
     iceoryx::cleanup_dead_nodes();
     iceoryx::release_domain_if_idle();
 
@@ -57,7 +63,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "ratio_multiprocess_to_fanout": round2(multi / fanout_mean),
         "ratio_inprocess_to_multiprocess": round2(inproc / multi),
         "ratio_zenoh_to_multiprocess": round2(zenoh / multi),
-        "frame_bytes": FRAME_BYTES,
+        "frame_bytes": frame,
         "rovers": ROVERS,
         "ticks": args.ticks,
         "round_trips": args.round_trips,
@@ -65,12 +71,20 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     if args.json {
         println!("{out}");
     } else {
-        println!("raw iceoryx2 fan-out (1 → {ROVERS} × 64 KiB, {REPLY_BYTES} B back): {fanout_mean:.1} µs mean, {fanout_median:.1} µs median");
+        println!("raw iceoryx2 fan-out (1 → {ROVERS} × {frame} B, {REPLY_BYTES} B back): {fanout_mean:.1} µs mean, {fanout_median:.1} µs median");
         println!("lockstep tick, {ROVERS} rover processes, iceoryx2:   {multi:.1} µs  ({:.2} × fan-out; goal ≤ 1.5)", multi / fanout_mean);
         println!("lockstep tick, in-process twin:                  {inproc:.1} µs");
         println!("lockstep tick, {ROVERS} rover processes, zenoh:      {zenoh:.1} µs  ({:.1} × iceoryx2)", zenoh / multi);
     }
     Ok(())
+}
+
+/// Alternating rounds of fan-out and lockstep.
+const ROUNDS: u64 = 5;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 fn round2(v: f64) -> f64 {
@@ -98,7 +112,7 @@ impl Drop for Scratch {
 }
 
 /// World + rover processes with no-op brains; µs per tick.
-fn lockstep_processes(ticks: u64, transport: &str) -> anyhow::Result<f64> {
+fn lockstep_processes(ticks: u64, transport: &str, frame_bytes: usize) -> anyhow::Result<f64> {
     let config = bench_config();
     let mission_id = new_mission_id(0);
     let dir = Scratch(std::env::temp_dir().join(format!("bismarc-bench-{mission_id}")));
@@ -115,7 +129,7 @@ fn lockstep_processes(ticks: u64, transport: &str) -> anyhow::Result<f64> {
         "--bench-ticks".to_owned(),
         ticks.to_string(),
         "--bench-payload".to_owned(),
-        FRAME_BYTES.to_string(),
+        frame_bytes.to_string(),
         "--no-station".to_owned(),
     ];
     let logs = dir.0.join("logs");
@@ -145,10 +159,10 @@ fn lockstep_processes(ticks: u64, transport: &str) -> anyhow::Result<f64> {
 }
 
 /// The same lockstep in one process over the memory transport; µs per tick.
-fn lockstep_in_process(ticks: u64) -> anyhow::Result<f64> {
+fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
     let config = bench_config();
     let participants = rover_participants(&config);
-    let options = WorldOptions { seed: 0, mirror: false, bench_payload_bytes: FRAME_BYTES, bench_ticks: Some(ticks) };
+    let options = WorldOptions { seed: 0, mirror: false, bench_payload_bytes: frame_bytes, bench_ticks: Some(ticks) };
     let world = World::new(&config, participants.clone(), options);
     let brains: Vec<(u8, String, Box<dyn Participant + Send>)> = participants
         .iter()
@@ -164,11 +178,11 @@ fn lockstep_in_process(ticks: u64) -> anyhow::Result<f64> {
 /// Raw iceoryx2: one publisher, one 64 KiB sample to three subscriber
 /// processes, each answers 64 B on one reply service; event-driven waits.
 /// Returns (mean, median) µs per round trip.
-fn fanout(round_trips: u64) -> anyhow::Result<(f64, f64)> {
+fn fanout(round_trips: u64, frame_bytes: usize) -> anyhow::Result<(f64, f64)> {
     let prefix = format!("bismarc/bench-{}", new_mission_id(0));
     let node = node()?;
     let (frame, frame_event, reply, reply_event) = fanout_services(&node, &prefix)?;
-    let publisher = frame.publisher_builder().initial_max_slice_len(FRAME_BYTES).create().map_err(dbg_err)?;
+    let publisher = frame.publisher_builder().initial_max_slice_len(frame_bytes).create().map_err(dbg_err)?;
     let notifier = frame_event.notifier_builder().create().map_err(dbg_err)?;
     let subscriber = reply.subscriber_builder().create().map_err(dbg_err)?;
     let listener = reply_event.listener_builder().create().map_err(dbg_err)?;
@@ -186,12 +200,12 @@ fn fanout(round_trips: u64) -> anyhow::Result<(f64, f64)> {
             std::thread::sleep(Duration::from_millis(10));
         }
         std::thread::sleep(Duration::from_millis(200));
-        let payload = vec![0xa5u8; FRAME_BYTES];
+        let payload = vec![0xa5u8; frame_bytes];
         let warmup = (round_trips / 10).max(10);
         let mut samples = Vec::with_capacity(round_trips as usize);
         for i in 0..warmup + round_trips {
             let t0 = Instant::now();
-            let sample = publisher.loan_slice_uninit(FRAME_BYTES).map_err(dbg_err)?;
+            let sample = publisher.loan_slice_uninit(frame_bytes).map_err(dbg_err)?;
             sample.write_from_slice(&payload).send().map_err(dbg_err)?;
             notifier.notify().map_err(dbg_err)?;
             let mut got = 0;
@@ -199,8 +213,12 @@ fn fanout(round_trips: u64) -> anyhow::Result<(f64, f64)> {
                 while let Some(_s) = subscriber.receive().map_err(dbg_err)? {
                     got += 1;
                 }
-                if got < ROVERS && listener.timed_wait(|_| {}, Duration::from_secs(5)).map_err(dbg_err)? == 0 && subscriber.has_samples().map_err(dbg_err)? == false {
-                    bail!("an echo process stopped answering");
+                if got < ROVERS {
+                    // A wake-up may come without a sample (or early): only the clock decides.
+                    listener.timed_wait(|_| {}, Duration::from_millis(100)).map_err(dbg_err)?;
+                    if t0.elapsed() > Duration::from_secs(5) {
+                        bail!("an echo process stopped answering (round trip {i}, {got} of {ROVERS} answers)");
+                    }
                 }
             }
             if i >= warmup {
@@ -249,7 +267,7 @@ fn fanout_services(node: &Node<ipc::Service>, prefix: &str) -> anyhow::Result<Se
         .publish_subscribe::<[u8]>()
         .max_subscribers(ROVERS)
         .max_publishers(1)
-        .subscriber_max_buffer_size(2)
+        .subscriber_max_buffer_size(8)
         .open_or_create()
         .map_err(dbg_err)?;
     let frame_event = node.service_builder(&name("frame/event")?).event().max_listeners(ROVERS).max_notifiers(1).open_or_create().map_err(dbg_err)?;
@@ -258,7 +276,7 @@ fn fanout_services(node: &Node<ipc::Service>, prefix: &str) -> anyhow::Result<Se
         .publish_subscribe::<[u8]>()
         .max_subscribers(1)
         .max_publishers(ROVERS)
-        .subscriber_max_buffer_size(2)
+        .subscriber_max_buffer_size(8)
         .open_or_create()
         .map_err(dbg_err)?;
     let reply_event = node.service_builder(&name("reply/event")?).event().max_listeners(1).max_notifiers(ROVERS).open_or_create().map_err(dbg_err)?;
@@ -274,11 +292,14 @@ pub fn echo(args: &BenchEchoArgs) -> anyhow::Result<()> {
     let publisher = reply.publisher_builder().initial_max_slice_len(REPLY_BYTES).create().map_err(dbg_err)?;
     let notifier = reply_event.notifier_builder().create().map_err(dbg_err)?;
     let answer = [0u8; REPLY_BYTES];
+    let mut last_frame = Instant::now();
     loop {
-        if listener.timed_wait(|_| {}, Duration::from_secs(10)).map_err(dbg_err)? == 0 && !subscriber.has_samples().map_err(dbg_err)? {
+        listener.timed_wait(|_| {}, Duration::from_millis(100)).map_err(dbg_err)?;
+        if last_frame.elapsed() > Duration::from_secs(10) {
             return Ok(());
         }
         while let Some(sample) = subscriber.receive().map_err(dbg_err)? {
+            last_frame = Instant::now();
             if sample.payload().len() == 1 {
                 return Ok(());
             }

@@ -79,6 +79,9 @@ pub struct BenchArgs {
     /// Round trips of the raw fan-out measurement.
     #[arg(long, default_value_t = 10_000)]
     pub round_trips: u64,
+    /// Bytes of the frame each tick carries to each rover (a stereo pair is 64 KiB).
+    #[arg(long, default_value_t = 65_536)]
+    pub frame_bytes: usize,
 }
 
 #[derive(Debug, Args)]

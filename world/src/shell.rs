@@ -80,10 +80,16 @@ pub fn run_world<T: Transport>(
     let mut gone: Vec<(u8, DeathCause)> = Vec::new();
     loop {
         let t = world.tick();
+        // Write every tick first, then wake everyone: no rover preempts the writing.
         for p in 0..n as u8 {
             awaiting[usize::from(p)] = world.in_lockstep(p);
             if world.in_lockstep(p) {
                 send_tick(&mut outboxes[usize::from(p)], world, p)?;
+            }
+        }
+        for (p, out) in outboxes.iter_mut().enumerate() {
+            if awaiting[p] {
+                out.wake()?;
             }
         }
         let wait_start = Instant::now();
@@ -125,6 +131,7 @@ pub fn run_world<T: Transport>(
                 for p in 0..n as u8 {
                     if awaiting[usize::from(p)] {
                         send_tick(&mut outboxes[usize::from(p)], world, p)?;
+                        outboxes[usize::from(p)].wake()?;
                     }
                 }
                 last_resend = Instant::now();
@@ -179,7 +186,7 @@ pub fn run_world<T: Transport>(
 fn send_tick(out: &mut impl Outbox, world: &World, p: u8) -> Result<(), WorldError> {
     let down = Downstream::Tick(world.tick_for(p));
     let len = wire::encoded_len(&down).map_err(WorldError::Encode)?;
-    out.send_with(len, &mut |buf| {
+    out.stage_with(len, &mut |buf| {
         // Sized by encoded_len just above, so this cannot fail.
         let _ = wire::encode_slice(&down, buf);
     })?;

@@ -146,12 +146,28 @@ pub struct IceoryxInbox {
 
 impl Outbox for IceoryxOutbox {
     fn send_with(&mut self, len: usize, write: &mut dyn FnMut(&mut [u8])) -> Result<(), TransportError> {
+        self.stage_with(len, write)?;
+        self.wake()
+    }
+
+    fn wake(&mut self) -> Result<(), TransportError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| TransportError::Send { topic: self.topic.clone(), reason: format!("{e:?}") })
+    }
+
+    fn stage_with(&mut self, len: usize, write: &mut dyn FnMut(&mut [u8])) -> Result<(), TransportError> {
         let err = |reason: String| TransportError::Send { topic: self.topic.clone(), reason };
         let sample = self.publisher.loan_slice_uninit(len).map_err(|e| err(format!("{e:?}")))?;
-        let mut sample = sample.write_from_fn(|_| 0u8);
+        // SAFETY: a loaned slot lies in a data segment that iceoryx2 creates
+        // zero-filled, so each of its bytes is an initialised u8 (zero, or
+        // left by an earlier sample); `write` overwrites all of them. This
+        // skips a memset of up to 128 KiB per tick, a third of the tick.
+        #[allow(unsafe_code)]
+        let mut sample = unsafe { sample.assume_init() };
         write(sample.payload_mut());
         sample.send().map_err(|e| err(format!("{e:?}")))?;
-        self.notifier.notify().map_err(|e| err(format!("{e:?}")))?;
         Ok(())
     }
 }

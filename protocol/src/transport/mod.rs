@@ -59,6 +59,18 @@ pub trait Outbox {
     /// (in shared memory where the backend has it).
     fn send_with(&mut self, len: usize, write: &mut dyn FnMut(&mut [u8])) -> Result<(), TransportError>;
 
+    /// Like [`Outbox::send_with`], but does not wake the receiver until
+    /// [`Outbox::wake`]: a sender with many receivers writes every message
+    /// first and then wakes them all, so no receiver preempts the writing.
+    fn stage_with(&mut self, len: usize, write: &mut dyn FnMut(&mut [u8])) -> Result<(), TransportError> {
+        self.send_with(len, write)
+    }
+
+    /// Wakes the receiver of messages sent with [`Outbox::stage_with`].
+    fn wake(&mut self) -> Result<(), TransportError> {
+        Ok(())
+    }
+
     /// Sends a copy of `bytes`.
     fn send(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
         self.send_with(bytes.len(), &mut |buf| buf.copy_from_slice(bytes))
