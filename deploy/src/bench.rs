@@ -72,9 +72,15 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         println!("{out}");
     } else {
         println!("raw iceoryx2 fan-out (1 → {ROVERS} × {frame} B, {REPLY_BYTES} B back): {fanout_mean:.1} µs mean, {fanout_median:.1} µs median");
-        println!("lockstep tick, {ROVERS} rover processes, iceoryx2:   {multi:.1} µs  ({:.2} × fan-out; goal ≤ 1.5)", multi / fanout_mean);
+        println!(
+            "lockstep tick, {ROVERS} rover processes, iceoryx2:   {multi:.1} µs  ({:.2} × fan-out; goal ≤ 1.5)",
+            multi / fanout_mean
+        );
         println!("lockstep tick, in-process twin:                  {inproc:.1} µs");
-        println!("lockstep tick, {ROVERS} rover processes, zenoh:      {zenoh:.1} µs  ({:.1} × iceoryx2)", zenoh / multi);
+        println!(
+            "lockstep tick, {ROVERS} rover processes, zenoh:      {zenoh:.1} µs  ({:.1} × iceoryx2)",
+            zenoh / multi
+        );
     }
     Ok(())
 }
@@ -134,7 +140,13 @@ fn lockstep_processes(ticks: u64, transport: &str, frame_bytes: usize) -> anyhow
     ];
     let logs = dir.0.join("logs");
     let bin_dir = crate::run::bin_dir();
-    let spawn = FleetSpawn { bin_dir: &bin_dir, common_args: &common, world_args: &world_args, rover_args: &["--noop".to_owned()], logs: &logs };
+    let spawn = FleetSpawn {
+        bin_dir: &bin_dir,
+        common_args: &common,
+        world_args: &world_args,
+        rover_args: &["--noop".to_owned()],
+        logs: &logs,
+    };
     let mut children: Vec<Supervised> = Vec::new();
     let never = AtomicBool::new(false);
     let result = spawn_fleet(&spawn, &rover_participants(&config), &mut children, &never).and_then(|_| {
@@ -169,9 +181,17 @@ fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
         .enumerate()
         .map(|(i, p)| (i as u8, p.name.clone(), Box::new(Noop { index: i as u8 }) as Box<dyn Participant + Send>))
         .collect();
-    let shell = ShellOptions { pace: None, hang_timeout: Duration::from_secs(10), startup_timeout: Duration::from_secs(10) };
+    let shell =
+        ShellOptions { pace: None, hang_timeout: Duration::from_secs(10), startup_timeout: Duration::from_secs(10) };
     let names = MissionNames::new(&new_mission_id(0));
-    let (_, stats) = crate::twin::run_threads(&names, world, brains, &shell, &mut std::io::sink(), &Arc::new(AtomicBool::new(false)))?;
+    let (_, stats) = crate::twin::run_threads(
+        &names,
+        world,
+        brains,
+        &shell,
+        &mut std::io::sink(),
+        &Arc::new(AtomicBool::new(false)),
+    )?;
     Ok(stats.lockstep_wall.as_secs_f64() * 1e6 / stats.ticks as f64)
 }
 
@@ -193,7 +213,9 @@ fn fanout(round_trips: u64, frame_bytes: usize) -> anyhow::Result<(f64, f64)> {
         .collect::<Result<_, _>>()?;
     let result = (|| {
         let deadline = Instant::now() + Duration::from_secs(20);
-        while frame.dynamic_config().number_of_subscribers() < ROVERS || reply.dynamic_config().number_of_publishers() < ROVERS {
+        while frame.dynamic_config().number_of_subscribers() < ROVERS
+            || reply.dynamic_config().number_of_publishers() < ROVERS
+        {
             if Instant::now() > deadline {
                 bail!("the echo processes did not connect in 20 s");
             }
@@ -270,7 +292,13 @@ fn fanout_services(node: &Node<ipc::Service>, prefix: &str) -> anyhow::Result<Se
         .subscriber_max_buffer_size(8)
         .open_or_create()
         .map_err(dbg_err)?;
-    let frame_event = node.service_builder(&name("frame/event")?).event().max_listeners(ROVERS).max_notifiers(1).open_or_create().map_err(dbg_err)?;
+    let frame_event = node
+        .service_builder(&name("frame/event")?)
+        .event()
+        .max_listeners(ROVERS)
+        .max_notifiers(1)
+        .open_or_create()
+        .map_err(dbg_err)?;
     let reply = node
         .service_builder(&name("reply")?)
         .publish_subscribe::<[u8]>()
@@ -279,7 +307,13 @@ fn fanout_services(node: &Node<ipc::Service>, prefix: &str) -> anyhow::Result<Se
         .subscriber_max_buffer_size(8)
         .open_or_create()
         .map_err(dbg_err)?;
-    let reply_event = node.service_builder(&name("reply/event")?).event().max_listeners(1).max_notifiers(ROVERS).open_or_create().map_err(dbg_err)?;
+    let reply_event = node
+        .service_builder(&name("reply/event")?)
+        .event()
+        .max_listeners(1)
+        .max_notifiers(ROVERS)
+        .open_or_create()
+        .map_err(dbg_err)?;
     Ok((frame, frame_event, reply, reply_event))
 }
 
@@ -309,4 +343,3 @@ pub fn echo(args: &BenchEchoArgs) -> anyhow::Result<()> {
         }
     }
 }
-

@@ -21,7 +21,9 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run one mission: a lander, a world and one process per rover.
-    #[command(after_help = "Examples:\n  bismarc run --seed 7 --max-sim-time 20min\n  bismarc run --transport zenoh --out /tmp/m1\n  bismarc run --pace 1.0            # real time, for demos\n  bismarc run --scouts 1 --retrievals 3\n\nThe run folder (default runs/<mission-id>/) holds report.json, events.jsonl,\nlogs/<process>.jsonl, map.png, and while running pids.json and zenoh.json.")]
+    #[command(
+        after_help = "Examples:\n  bismarc run --seed 7 --max-sim-time 20min\n  bismarc run --transport zenoh --out /tmp/m1\n  bismarc run --pace 1.0            # real time, for demos\n  bismarc run --scouts 1 --retrievals 3\n\nThe run folder (default runs/<mission-id>/) holds report.json, events.jsonl,\nlogs/<process>.jsonl, map.png, and while running pids.json and zenoh.json."
+    )]
     Run(RunArgs),
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]

@@ -11,7 +11,9 @@ pub const PAPER_TOML: &str = include_str!("../fleets/paper.toml");
 pub fn load(args: &RunArgs) -> Result<MissionConfig, ConfigError> {
     let (mut config, file) = match &args.config {
         Some(path) => (MissionConfig::from_file(path)?, path.display().to_string()),
-        None => (MissionConfig::from_toml(PAPER_TOML, "deploy/fleets/paper.toml")?, "deploy/fleets/paper.toml".to_owned()),
+        None => {
+            (MissionConfig::from_toml(PAPER_TOML, "deploy/fleets/paper.toml")?, "deploy/fleets/paper.toml".to_owned())
+        }
     };
     if let Some(n) = args.scouts {
         config.fleet.scouts = n;

@@ -33,7 +33,8 @@ pub fn bin_dir() -> PathBuf {
 /// Creates the run folder and writes the configuration as used.
 pub fn prepare_run_dir(dir: &Path, config: &MissionConfig) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir.join("logs")).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_json_atomic(&dir.join(CONFIG_FILE), config).with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))
+    write_json_atomic(&dir.join(CONFIG_FILE), config)
+        .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))
 }
 
 pub struct Finished {
@@ -41,7 +42,12 @@ pub struct Finished {
     pub interrupted: bool,
 }
 
-pub fn run_processes(args: &RunArgs, config: &MissionConfig, mission_id: &str, run_dir: &Path) -> anyhow::Result<Finished> {
+pub fn run_processes(
+    args: &RunArgs,
+    config: &MissionConfig,
+    mission_id: &str,
+    run_dir: &Path,
+) -> anyhow::Result<Finished> {
     let started = Instant::now();
     nix::sys::prctl::set_child_subreaper(true).context("cannot become the child subreaper")?;
     let shutdown = protocol::process::shutdown_flag()?;
@@ -114,20 +120,27 @@ pub fn run_processes(args: &RunArgs, config: &MissionConfig, mission_id: &str, r
 
     let interrupted = shutdown.load(Ordering::Relaxed);
     let report_path = run_dir.join("report.json");
-    let mut report: Report = match std::fs::read_to_string(&report_path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
-        Some(r) => r,
-        None => Report::new(
-            mission_id,
-            args.seed,
-            transport,
-            config,
-            None,
-            MissionRecord::default(),
-            vec![ProcessEntry { role: "lander".into(), name: "lander".into(), pid: lander.as_raw(), exit: None, peak_rss_bytes: 0 }],
-            0.0,
-            interrupted,
-        ),
-    };
+    let mut report: Report =
+        match std::fs::read_to_string(&report_path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
+            Some(r) => r,
+            None => Report::new(
+                mission_id,
+                args.seed,
+                transport,
+                config,
+                None,
+                MissionRecord::default(),
+                vec![ProcessEntry {
+                    role: "lander".into(),
+                    name: "lander".into(),
+                    pid: lander.as_raw(),
+                    exit: None,
+                    peak_rss_bytes: 0,
+                }],
+                0.0,
+                interrupted,
+            ),
+        };
     for p in &mut report.processes {
         if p.role == "lander" {
             p.exit = lander_exit;
@@ -153,8 +166,12 @@ fn reap(pid: Pid) -> Option<ExitEntry> {
 
 /// Prints the fleet's pids once pids.json appears.
 fn announce(run_dir: &Path) -> bool {
-    let Ok(text) = std::fs::read_to_string(run_dir.join("pids.json")) else { return false };
-    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { return false };
+    let Ok(text) = std::fs::read_to_string(run_dir.join("pids.json")) else {
+        return false;
+    };
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return false;
+    };
     let list: Vec<String> = v["processes"]
         .as_array()
         .map(|a| a.iter().map(|p| format!("{} {}", p["name"].as_str().unwrap_or("?"), p["pid"])).collect())

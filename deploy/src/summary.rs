@@ -27,19 +27,38 @@ pub fn render(report: &Report, run_dir: &Path) -> String {
             Some(ExitEntry::Signal(n)) => format!("signal {n}"),
             None => "-".to_owned(),
         };
-        let _ = writeln!(s, "  {:<14} {:<10} {:>8} {:>10} {:>6.1} MB", p.name, p.role, p.pid, exit, p.peak_rss_bytes as f64 / 1048576.0);
+        let _ = writeln!(
+            s,
+            "  {:<14} {:<10} {:>8} {:>10} {:>6.1} MB",
+            p.name,
+            p.role,
+            p.pid,
+            exit,
+            p.peak_rss_bytes as f64 / 1_048_576.0
+        );
     }
     let _ = writeln!(s, "\n  {:<14} {:<10} {:<6} {:<8} {:>10}", "rover", "role", "fate", "cause", "driven");
     for r in &report.rovers {
         let cause = r.cause.map_or("-", |c| c.as_str());
-        let _ = writeln!(s, "  {:<14} {:<10} {:<6} {:<8} {:>8.0} m", r.name, r.role.as_str(), r.fate, cause, r.distance_m);
+        let _ =
+            writeln!(s, "  {:<14} {:<10} {:<6} {:<8} {:>8.0} m", r.name, r.role.as_str(), r.fate, cause, r.distance_m);
     }
-    let _ = writeln!(s, "\n  {:<14} {:>7} {:>10} {:>9} {:>8} {:>12} {:>7}", "radio", "frames", "payload B", "overhead", "dropped", "peak bit/s", "util");
+    let _ = writeln!(
+        s,
+        "\n  {:<14} {:>7} {:>10} {:>9} {:>8} {:>12} {:>7}",
+        "radio", "frames", "payload B", "overhead", "dropped", "peak bit/s", "util"
+    );
     for (name, r) in &report.radio {
         let _ = writeln!(
             s,
             "  {:<14} {:>7} {:>10} {:>9} {:>8} {:>12} {:>6.3}%",
-            name, r.frames, r.payload_bytes, r.overhead_bytes, r.dropped, r.peak_bits_per_s, r.mean_utilization * 100.0
+            name,
+            r.frames,
+            r.payload_bytes,
+            r.overhead_bytes,
+            r.dropped,
+            r.peak_bits_per_s,
+            r.mean_utilization * 100.0
         );
     }
     let _ = writeln!(s, "\nrun folder: {}", run_dir.display());

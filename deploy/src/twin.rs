@@ -53,14 +53,19 @@ pub fn run_threads(
 }
 
 /// The brain of each participant of the mission.
-pub fn mission_brains(participants: &[ParticipantSpec], record: Option<Station>) -> Vec<(u8, String, Box<dyn Participant + Send>)> {
+pub fn mission_brains(
+    participants: &[ParticipantSpec],
+    record: Option<Station>,
+) -> Vec<(u8, String, Box<dyn Participant + Send>)> {
     let mut station = record;
     participants
         .iter()
         .enumerate()
         .map(|(i, p)| {
             let brain: Box<dyn Participant + Send> = match p.role {
-                Role::Lander => Box::new(station.take().unwrap_or_else(|| Station::new(i as u8, participants.to_vec()))),
+                Role::Lander => {
+                    Box::new(station.take().unwrap_or_else(|| Station::new(i as u8, participants.to_vec())))
+                }
                 role => Box::new(Controller::new(i as u8, role)),
             };
             (i as u8, p.name.clone(), brain)
@@ -68,7 +73,13 @@ pub fn mission_brains(participants: &[ParticipantSpec], record: Option<Station>)
         .collect()
 }
 
-pub fn run_in_process(seed: u64, pace: Option<f64>, config: &MissionConfig, mission_id: &str, run_dir: &Path) -> anyhow::Result<Report> {
+pub fn run_in_process(
+    seed: u64,
+    pace: Option<f64>,
+    config: &MissionConfig,
+    mission_id: &str,
+    run_dir: &Path,
+) -> anyhow::Result<Report> {
     let started = Instant::now();
     let shutdown = protocol::process::shutdown_flag()?;
     crate::run::prepare_run_dir(run_dir, config)?;
@@ -81,7 +92,9 @@ pub fn run_in_process(seed: u64, pace: Option<f64>, config: &MissionConfig, miss
         startup_timeout: Duration::from_secs(60),
     };
     let events_path = run_dir.join("events.jsonl");
-    let mut events = std::io::BufWriter::new(std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?);
+    let mut events = std::io::BufWriter::new(
+        std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?,
+    );
     let (record_tx, record_rx) = std::sync::mpsc::channel::<MissionRecord>();
     let station = Station::new((participants.len() - 1) as u8, participants.clone()).with_record_sink(move |r| {
         let _ = record_tx.send(r.clone());

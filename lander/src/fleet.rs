@@ -47,7 +47,11 @@ pub const WORLD_SUMMARY_FILE: &str = "world.json";
 pub const RECORD_FILE: &str = "record.json";
 
 /// Runs the whole mission; returns once every child is gone and the report is written.
-pub fn run_lander(options: &LanderOptions, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyhow::Result<Report> {
+pub fn run_lander(
+    options: &LanderOptions,
+    config: &MissionConfig,
+    shutdown: &Arc<AtomicBool>,
+) -> anyhow::Result<Report> {
     let started = Instant::now();
     let common = &options.common;
     let names = common.names();
@@ -59,7 +63,8 @@ pub fn run_lander(options: &LanderOptions, config: &MissionConfig, shutdown: &Ar
         tracing::warn!(cleaned, "removed what earlier, killed processes left in shared memory");
     }
 
-    let session = zt::open_session(&["tcp/127.0.0.1:0".to_owned()], &[]).context("cannot open the lander's zenoh session")?;
+    let session =
+        zt::open_session(&["tcp/127.0.0.1:0".to_owned()], &[]).context("cannot open the lander's zenoh session")?;
     let lander_locators = zt::locators(&session);
     let _token = session.liveliness().declare_token(names.alive_key("lander")).wait().ok();
     let (gone_tx, gone_rx) = mpsc::channel::<String>();
@@ -123,9 +128,8 @@ pub fn run_lander(options: &LanderOptions, config: &MissionConfig, shutdown: &Ar
         let kind = common.transport;
         let session = session.clone();
         std::thread::Builder::new().name("station".into()).spawn(move || -> anyhow::Result<MissionRecord> {
-            let mut station = Station::new(station_index, participants)
-                .with_notices(notice_tx)
-                .with_record_sink(move |r| {
+            let mut station =
+                Station::new(station_index, participants).with_notices(notice_tx).with_record_sink(move |r| {
                     if let Err(e) = write_json_atomic(&record_path, r) {
                         tracing::error!(error = %e, "cannot write the mission record");
                     }
@@ -164,7 +168,10 @@ pub fn run_lander(options: &LanderOptions, config: &MissionConfig, shutdown: &Ar
             if c.role == "world" {
                 world_gone_at.get_or_insert_with(Instant::now);
             } else if let Some(p) = c.participant {
-                if stopping.is_none() && world_gone_at.is_none() && !matches!(c.exit, Some(crate::report::ExitEntry::Code(0))) {
+                if stopping.is_none()
+                    && world_gone_at.is_none()
+                    && !matches!(c.exit, Some(crate::report::ExitEntry::Code(0)))
+                {
                     let cause = c.killed_as.unwrap_or(DeathCause::Killed);
                     tracing::warn!(process = %c.name, cause = cause.as_str(), "rover process died");
                     control.send(&Upstream::Gone { participant: p, cause });
@@ -205,9 +212,8 @@ pub fn run_lander(options: &LanderOptions, config: &MissionConfig, shutdown: &Ar
     drop(control);
     iceoryx::cleanup_dead_nodes();
 
-    let world: Option<WorldSummary> = std::fs::read_to_string(run_dir.join(WORLD_SUMMARY_FILE))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok());
+    let world: Option<WorldSummary> =
+        std::fs::read_to_string(run_dir.join(WORLD_SUMMARY_FILE)).ok().and_then(|t| serde_json::from_str(&t).ok());
     let mut processes = vec![ProcessEntry {
         role: "lander".into(),
         name: "lander".into(),
@@ -300,7 +306,14 @@ pub fn spawn_fleet(
         for l in &world_locators {
             args.extend(["--zenoh-connect".to_owned(), l.clone()]);
         }
-        args.extend(["--name".to_owned(), p.name.clone(), "--index".to_owned(), i.to_string(), "--role".to_owned(), p.role.as_str().to_owned()]);
+        args.extend([
+            "--name".to_owned(),
+            p.name.clone(),
+            "--index".to_owned(),
+            i.to_string(),
+            "--role".to_owned(),
+            p.role.as_str().to_owned(),
+        ]);
         args.extend(spawn.rover_args.iter().cloned());
         children.push(Supervised::spawn(&rover_bin, &args, &p.name, p.role.as_str(), Some(i as u8), logs, false)?);
     }
@@ -310,12 +323,15 @@ pub fn spawn_fleet(
 fn write_pids(run_dir: &Path, names: &MissionNames, children: &[Supervised]) -> std::io::Result<()> {
     let mut processes = vec![serde_json::json!({"name": "lander", "role": "lander", "pid": std::process::id()})];
     processes.extend(children.iter().map(|c| serde_json::json!({"name": c.name, "role": c.role, "pid": c.pid()})));
-    write_json_atomic(&run_dir.join("pids.json"), &serde_json::json!({"mission_id": names.mission_id(), "processes": processes}))
+    write_json_atomic(
+        &run_dir.join("pids.json"),
+        &serde_json::json!({"mission_id": names.mission_id(), "processes": processes}),
+    )
 }
 
 /// The lander's own line to the world: death notices and stop requests.
 enum Control {
-    Iceoryx { out: <IceoryxTransport as Transport>::Outbox, _node: IceoryxTransport },
+    Iceoryx(Box<(<IceoryxTransport as Transport>::Outbox, IceoryxTransport)>),
     Zenoh(<ZenohTransport as Transport>::Outbox),
 }
 
@@ -324,7 +340,7 @@ impl Control {
         Ok(match kind {
             TransportArg::Iceoryx2 => {
                 let t = IceoryxTransport::new("lander")?;
-                Control::Iceoryx { out: t.outbox(&names.command_topic(), COMMAND_CHANNEL)?, _node: t }
+                Control::Iceoryx(Box::new((t.outbox(&names.command_topic(), COMMAND_CHANNEL)?, t)))
             }
             TransportArg::Zenoh => {
                 Control::Zenoh(ZenohTransport::new(session.clone()).outbox(&names.command_topic(), COMMAND_CHANNEL)?)
@@ -338,7 +354,7 @@ impl Control {
             return;
         }
         let sent = match self {
-            Control::Iceoryx { out, .. } => out.send(&buf),
+            Control::Iceoryx(b) => b.0.send(&buf),
             Control::Zenoh(out) => out.send(&buf),
         };
         if let Err(e) = sent {

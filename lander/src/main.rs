@@ -45,7 +45,8 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let bin_dir = args.bin_dir.clone().or_else(|| std::env::current_exe().ok()?.parent().map(PathBuf::from)).unwrap_or_default();
+    let bin_dir =
+        args.bin_dir.clone().or_else(|| std::env::current_exe().ok()?.parent().map(PathBuf::from)).unwrap_or_default();
     let span = tracing::info_span!("lander", mission = %args.common.mission_id, rover = "lander", role = "lander");
     let _enter = span.enter();
     let options = LanderOptions { common: args.common, seed: args.seed, pace: args.pace, bin_dir };

@@ -69,13 +69,11 @@ impl Report {
         interrupted: bool,
     ) -> Self {
         let caches_total = config.mission.caches;
-        let (outcome, caches_returned, sim_seconds, ticks, rovers, radio) = match world {
-            Some(w) => (w.outcome, w.caches_returned, w.sim_seconds, w.ticks, w.rovers, w.radio),
-            None => {
-                let returned = record.returned.len() as u32;
-                (Outcome::from_counts(returned, caches_total), returned, 0.0, 0, Vec::new(), BTreeMap::new())
-            }
-        };
+        let returned = record.returned.len() as u32;
+        let (outcome, caches_returned, sim_seconds, ticks, rovers, radio) = world.map_or_else(
+            || (Outcome::from_counts(returned, caches_total), returned, 0.0, 0, Vec::new(), BTreeMap::new()),
+            |w| (w.outcome, w.caches_returned, w.sim_seconds, w.ticks, w.rovers, w.radio),
+        );
         Self {
             schema_version: SCHEMA_VERSION,
             mission_id: mission_id.to_owned(),

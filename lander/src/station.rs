@@ -28,6 +28,9 @@ pub struct MissionRecord {
     pub returned: BTreeSet<u8>,
 }
 
+/// Makes the mission record durable.
+type RecordSink = Box<dyn FnMut(&MissionRecord) + Send>;
+
 pub struct Station {
     index: u8,
     participants: Vec<ParticipantSpec>,
@@ -43,7 +46,7 @@ pub struct Station {
     /// Where notices about the lockstep go (the supervisor), if anywhere.
     notices: Option<Sender<Notice>>,
     /// Called whenever the record changes, to make it durable.
-    on_record: Option<Box<dyn FnMut(&MissionRecord) + Send>>,
+    on_record: Option<RecordSink>,
 }
 
 impl Station {
@@ -145,7 +148,9 @@ impl Participant for Station {
         for frame in &tick.radio_in {
             match RadioMessage::decode(frame.payload) {
                 Ok(m) => changed |= self.hear(frame.sender, m),
-                Err(e) => tracing::debug!(sender = frame.sender, error = %e, "rejected a radio frame"),
+                Err(e) => {
+                    tracing::debug!(sender = frame.sender, error = %e, "rejected a radio frame");
+                }
             }
         }
         if changed {

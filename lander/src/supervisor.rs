@@ -111,20 +111,24 @@ pub fn stop_all(children: &mut [Supervised], grace: Duration) {
         c.signal(Signal::SIGTERM);
     }
     let deadline = Instant::now() + grace;
-    while Instant::now() < deadline && children.iter_mut().any(|c| {
-        c.poll();
-        c.alive()
-    }) {
+    while Instant::now() < deadline
+        && children.iter_mut().any(|c| {
+            c.poll();
+            c.alive()
+        })
+    {
         std::thread::sleep(Duration::from_millis(10));
     }
     for c in children.iter() {
         c.signal(Signal::SIGKILL);
     }
     let deadline = Instant::now() + Duration::from_secs(2);
-    while Instant::now() < deadline && children.iter_mut().any(|c| {
-        c.poll();
-        c.alive()
-    }) {
+    while Instant::now() < deadline
+        && children.iter_mut().any(|c| {
+            c.poll();
+            c.alive()
+        })
+    {
         std::thread::sleep(Duration::from_millis(5));
     }
 }

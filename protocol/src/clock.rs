@@ -45,9 +45,7 @@ impl FromStr for SimDuration {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let err = || DurationParseError { input: s.to_owned() };
         let t = s.trim();
-        let split = t
-            .find(|c: char| c.is_ascii_alphabetic())
-            .ok_or_else(err)?;
+        let split = t.find(|c: char| c.is_ascii_alphabetic()).ok_or_else(err)?;
         let (num, unit) = t.split_at(split);
         let value: f64 = num.trim().parse().map_err(|_| err())?;
         if !value.is_finite() || value < 0.0 {

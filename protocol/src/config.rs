@@ -10,7 +10,7 @@ use crate::clock::SimDuration;
 use crate::names::{rover_name, Role};
 
 /// The whole configuration of one mission.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MissionConfig {
     pub mission: MissionSection,
@@ -120,19 +120,6 @@ impl Default for SupervisionSection {
     }
 }
 
-impl Default for MissionConfig {
-    fn default() -> Self {
-        Self {
-            mission: MissionSection::default(),
-            fleet: FleetSection::default(),
-            terrain: TerrainSection::default(),
-            radio: RadioSection::default(),
-            rover: RoverSection::default(),
-            supervision: SupervisionSection::default(),
-        }
-    }
-}
-
 /// One member of the lockstep: a rover, or the lander's radio station.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ParticipantSpec {
@@ -155,29 +142,30 @@ impl MissionConfig {
     /// Reads and validates a TOML file.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Read { file: file.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { file: file.clone(), source })?;
         Self::from_toml(&text, &file)
     }
 
     /// Parses and validates TOML text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Self, ConfigError> {
         let config: MissionConfig = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map_or((1, 1), |span| line_column(text, span.start));
-            ConfigError::Parse {
-                file: file.to_owned(),
-                line,
-                column,
-                message: e.message().trim().to_owned(),
+            let start = e.span().map_or(0, |span| span.start);
+            let (line, column) = line_column(text, start);
+            let mut message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+            if let Some(key) = key_at(text, start) {
+                if !message.contains(&key) {
+                    message = format!("`{key}`: {message}");
+                }
             }
+            ConfigError::Parse { file: file.to_owned(), line, column, message }
         })?;
         config.validate(file)?;
         Ok(config)
     }
 
-    /// Checks the values serde cannot: ranges and counts.
+    /// Checks the values serde cannot: ranges and counts. Comparisons are
+    /// written negated on purpose, so that NaN fails them.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
         let bad = |field: &str, message: String| ConfigError::Invalid {
             file: file.to_owned(),
@@ -185,7 +173,10 @@ impl MissionConfig {
             message,
         };
         if self.fleet.scouts + self.fleet.retrievals == 0 {
-            return Err(bad("fleet", "asks for 0 rovers: set fleet.scouts and/or fleet.retrievals to at least 1".into()));
+            return Err(bad(
+                "fleet",
+                "asks for 0 rovers: set fleet.scouts and/or fleet.retrievals to at least 1".into(),
+            ));
         }
         if self.fleet.scouts + self.fleet.retrievals > 12 {
             return Err(bad("fleet", "asks for more than 12 rovers; at most 12 share one radio ether".into()));
@@ -233,10 +224,7 @@ impl MissionConfig {
 
     /// The simulated time limit.
     pub fn max_sim_time(&self) -> SimDuration {
-        self.mission
-            .max_sim_time
-            .parse()
-            .unwrap_or(SimDuration { seconds: 7.0 * crate::clock::SOL_SECONDS })
+        self.mission.max_sim_time.parse().unwrap_or(SimDuration { seconds: 7.0 * crate::clock::SOL_SECONDS })
     }
 
     /// The lockstep's members in their fixed order: scouts, retrieval rovers,
@@ -249,14 +237,30 @@ impl MissionConfig {
             out.push(ParticipantSpec { name: rover_name(Role::Scout, i, scouts), role: Role::Scout });
         }
         for i in 0..retrievals {
-            out.push(ParticipantSpec {
-                name: rover_name(Role::Retrieval, i, retrievals),
-                role: Role::Retrieval,
-            });
+            out.push(ParticipantSpec { name: rover_name(Role::Retrieval, i, retrievals), role: Role::Retrieval });
         }
         out.push(ParticipantSpec { name: "lander".to_owned(), role: Role::Lander });
         out
     }
+}
+
+/// The dotted key (`table.key`) whose line holds `offset`, if that line is `key = value`.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let (key, _) = text[line_start..line_end].split_once('=')?;
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
+    let key = key.trim();
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_owned(),
+    })
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {

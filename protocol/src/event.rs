@@ -108,7 +108,9 @@ impl Serialize for MissionEvent {
         use serde::ser::{Error, SerializeMap};
         let kind = serde_json::to_value(&self.kind).map_err(S::Error::custom)?;
         let (name, fields) = match kind {
-            serde_json::Value::Object(m) if m.len() == 1 => m.into_iter().next().ok_or_else(|| S::Error::custom("empty event"))?,
+            serde_json::Value::Object(m) if m.len() == 1 => {
+                m.into_iter().next().ok_or_else(|| S::Error::custom("empty event"))?
+            }
             serde_json::Value::String(name) => (name, serde_json::Value::Null),
             other => return Err(S::Error::custom(format!("unexpected event shape {other}"))),
         };
@@ -174,7 +176,10 @@ mod tests {
     fn log_lines_are_flat_and_read_back() {
         let e = MissionEvent::new(12, "world", 3, EventKind::CachePicked { cache: 1, rover: "retrieval-1".into() });
         let line = serde_json::to_string(&e).unwrap();
-        assert_eq!(line, r#"{"tick":12,"t_s":1.2,"source":"world","seq":3,"event":"cache_picked","cache":1,"rover":"retrieval-1"}"#);
+        assert_eq!(
+            line,
+            r#"{"tick":12,"t_s":1.2,"source":"world","seq":3,"event":"cache_picked","cache":1,"rover":"retrieval-1"}"#
+        );
         let back: MissionEvent = serde_json::from_str(&line).unwrap();
         assert_eq!(back, e);
     }

@@ -157,10 +157,7 @@ impl Modem {
             }
         }
         let capacity = (self.ticks_seen.max(1) * self.bits_per_tick) as f64;
-        let by_class = MessageClass::ALL
-            .iter()
-            .map(|c| (c.as_str().to_owned(), tail.by_class[*c as usize]))
-            .collect();
+        let by_class = MessageClass::ALL.iter().map(|c| (c.as_str().to_owned(), tail.by_class[*c as usize])).collect();
         LinkReport {
             frames: self.counts.frames,
             payload_bytes: self.counts.payload_bytes,

@@ -86,16 +86,14 @@ pub fn run_participant<T: Transport, P: Participant + ?Sized>(
                 Ok(Downstream::Tick(tick)) if tick.tick < next_tick => {}
                 Ok(Downstream::Tick(tick)) => {
                     let command = Upstream::Command(participant.step(&tick));
-                    let sent = wire::encoded_len(&command)
-                        .map_err(LockstepError::Encode)
-                        .and_then(|len| {
-                            commands
-                                .send_with(len, &mut |buf| {
-                                    // Sized by encoded_len just above, so this cannot fail.
-                                    let _ = wire::encode_slice(&command, buf);
-                                })
-                                .map_err(LockstepError::from)
-                        });
+                    let sent = wire::encoded_len(&command).map_err(LockstepError::Encode).and_then(|len| {
+                        commands
+                            .send_with(len, &mut |buf| {
+                                // Sized by encoded_len just above, so this cannot fail.
+                                let _ = wire::encode_slice(&command, buf);
+                            })
+                            .map_err(LockstepError::from)
+                    });
                     match sent {
                         Ok(()) => next_tick = tick.tick + 1,
                         Err(e) => io_error = Some(e),

@@ -82,11 +82,24 @@ pub enum RadioMessage {
     /// The scout found a cache and deployed a beacon beside it.
     CacheFound { cache: u8, x_m: f32, y_m: f32 },
     /// Landmark-map segments of the sender's path (4 B per obstacle, 12 B per cache).
-    Path { first_tick: u64, #[serde(with = "serde_bytes")] landmarks: Vec<u8> },
+    Path {
+        first_tick: u64,
+        #[serde(with = "serde_bytes")]
+        landmarks: Vec<u8>,
+    },
     /// Landmarks added to the sender's map since its last delta.
-    MapDelta { #[serde(with = "serde_bytes")] landmarks: Vec<u8> },
+    MapDelta {
+        #[serde(with = "serde_bytes")]
+        landmarks: Vec<u8>,
+    },
     /// A wavelet-compressed image; `chunk` of `chunks` when fragmented.
-    Image { view: u16, chunk: u16, chunks: u16, #[serde(with = "serde_bytes")] data: Vec<u8> },
+    Image {
+        view: u16,
+        chunk: u16,
+        chunks: u16,
+        #[serde(with = "serde_bytes")]
+        data: Vec<u8>,
+    },
     /// The sender picked up cache `cache`.
     Acquisition { cache: u8, pose: Pose },
     /// The sender brought cache `cache` to the lander.
@@ -103,9 +116,9 @@ impl RadioMessage {
     /// The link priority class this message rides in.
     pub fn class(&self) -> MessageClass {
         match self {
-            RadioMessage::Heartbeat { .. }
-            | RadioMessage::Impatience { .. }
-            | RadioMessage::Takeover { .. } => MessageClass::Control,
+            RadioMessage::Heartbeat { .. } | RadioMessage::Impatience { .. } | RadioMessage::Takeover { .. } => {
+                MessageClass::Control
+            }
             RadioMessage::Beacon { .. }
             | RadioMessage::CacheFound { .. }
             | RadioMessage::Acquisition { .. }

@@ -84,15 +84,8 @@ pub fn rover_name(role: Role, index: usize, of_role: usize) -> String {
 
 /// A mission id that is unique on this machine: seed, time and process id.
 pub fn new_mission_id(seed: u64) -> String {
-    let now = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default();
-    format!(
-        "s{seed}-{:x}{:05x}-{}",
-        now.as_secs(),
-        now.subsec_micros(),
-        std::process::id()
-    )
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+    format!("s{seed}-{:x}{:05x}-{}", now.as_secs(), now.subsec_micros(), std::process::id())
 }
 
 #[cfg(test)]

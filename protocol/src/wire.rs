@@ -33,9 +33,7 @@ pub fn encode_vec<T: Serialize>(value: &T, buf: &mut Vec<u8>) -> Result<(), Wire
 
 /// Bytes `value` takes on the wire, version included.
 pub fn encoded_len<T: Serialize>(value: &T) -> Result<usize, WireError> {
-    postcard::experimental::serialized_size(value)
-        .map(|n| n + 2)
-        .map_err(|e| WireError::Malformed(e.to_string()))
+    postcard::experimental::serialized_size(value).map(|n| n + 2).map_err(|e| WireError::Malformed(e.to_string()))
 }
 
 /// Encodes `value` into exactly `buf` (sized with [`encoded_len`]), e.g. a loaned shared-memory slot.
@@ -45,9 +43,7 @@ pub fn encode_slice<T: Serialize>(value: &T, buf: &mut [u8]) -> Result<(), WireE
     }
     let (head, body) = buf.split_at_mut(2);
     head.copy_from_slice(&PROTOCOL_VERSION.to_le_bytes());
-    let used = postcard::to_slice(value, body)
-        .map_err(|e| WireError::Malformed(e.to_string()))?
-        .len();
+    let used = postcard::to_slice(value, body).map_err(|e| WireError::Malformed(e.to_string()))?.len();
     if used != body.len() {
         return Err(WireError::Trailing(body.len() - used));
     }
@@ -63,8 +59,7 @@ pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8]) -> Result<T, WireError> {
     if version != PROTOCOL_VERSION {
         return Err(WireError::Version { found: version });
     }
-    let (value, rest) =
-        postcard::take_from_bytes(body).map_err(|e| WireError::Malformed(e.to_string()))?;
+    let (value, rest) = postcard::take_from_bytes(body).map_err(|e| WireError::Malformed(e.to_string()))?;
     if !rest.is_empty() {
         return Err(WireError::Trailing(rest.len()));
     }

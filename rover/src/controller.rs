@@ -20,13 +20,23 @@ const HOME_M: f32 = 2.0;
 #[derive(Debug, Clone, PartialEq)]
 enum Task {
     /// Scout: searching the hint circle of `hint`, at waypoint `next` of `route`.
-    Search { hint: usize, route: Vec<(f32, f32)>, next: usize },
+    Search {
+        hint: usize,
+        route: Vec<(f32, f32)>,
+        next: usize,
+    },
     /// Retrieval: waiting at the lander for an order.
     Wait,
     /// Retrieval: driving to a cache to pick it up.
-    Fetch { cache: u8, x_m: f32, y_m: f32 },
+    Fetch {
+        cache: u8,
+        x_m: f32,
+        y_m: f32,
+    },
     /// Carrying `cache` to the lander.
-    Carry { cache: u8 },
+    Carry {
+        cache: u8,
+    },
     Home,
     Done,
 }
@@ -64,7 +74,9 @@ impl Controller {
     }
 
     fn next_search(&self, from: usize) -> Task {
-        let Some(brief) = &self.brief else { return Task::Done };
+        let Some(brief) = &self.brief else {
+            return Task::Done;
+        };
         let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
         match brief.hints.iter().enumerate().skip(from).find(|(i, _)| !self.reported[*i]) {
             Some((i, h)) => Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 },
@@ -107,7 +119,11 @@ impl Controller {
                     self.reported[c] = true;
                     let a = s.pose.heading_rad + goal.bearing_rad;
                     let (x_m, y_m) = (s.pose.x_m + goal.range_m * a.sin(), s.pose.y_m + goal.range_m * a.cos());
-                    self.events.push(EventKind::CacheSighted { cache: goal.cache, x_m: round_cm(x_m), y_m: round_cm(y_m) });
+                    self.events.push(EventKind::CacheSighted {
+                        cache: goal.cache,
+                        x_m: round_cm(x_m),
+                        y_m: round_cm(y_m),
+                    });
                     self.send(&RadioMessage::CacheFound { cache: goal.cache, x_m, y_m });
                     if matches!(self.task, Task::Search { hint, .. } if hint == c) {
                         self.task = self.next_search(0);

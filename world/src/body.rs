@@ -60,7 +60,7 @@ impl Body {
         self.x_m = nx;
         self.y_m = ny;
         self.speed_mps = speed;
-        if tick % PATH_SAMPLE_TICKS == 0 && speed != 0.0 {
+        if tick.is_multiple_of(PATH_SAMPLE_TICKS) && speed != 0.0 {
             self.path.push((nx as f32, ny as f32));
         }
     }

@@ -2,8 +2,8 @@
 
 use std::io::Write;
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -117,6 +117,11 @@ fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyho
         let file = std::fs::File::create(run_dir.join("map.png"))?;
         world::map::write_map_png(&world, 768, std::io::BufWriter::new(file))?;
     }
-    tracing::info!(ticks = stats.ticks, wall_s = stats.lockstep_wall.as_secs_f64(), rejected = stats.rejected, "world done");
+    tracing::info!(
+        ticks = stats.ticks,
+        wall_s = stats.lockstep_wall.as_secs_f64(),
+        rejected = stats.rejected,
+        "world done"
+    );
     Ok(())
 }

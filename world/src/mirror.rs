@@ -23,10 +23,7 @@ impl ZenohMirror {
     pub fn new(session: &Session, names: &MissionNames, senders: &[String]) -> Result<Self, zenoh::Error> {
         let mut publishers = HashMap::new();
         for s in senders {
-            let p = session
-                .declare_publisher(names.radio_key(s))
-                .congestion_control(CongestionControl::Drop)
-                .wait()?;
+            let p = session.declare_publisher(names.radio_key(s)).congestion_control(CongestionControl::Drop).wait()?;
             publishers.insert(s.clone(), p);
         }
         Ok(Self { publishers, json: Vec::with_capacity(256) })
@@ -35,7 +32,9 @@ impl ZenohMirror {
 
 impl FrameMirror for ZenohMirror {
     fn publish(&mut self, sender: &str, frame: &AirFrame) {
-        let Some(p) = self.publishers.get(sender) else { return };
+        let Some(p) = self.publishers.get(sender) else {
+            return;
+        };
         self.json.clear();
         let stamp = serde_json::json!({
             "sender": sender,

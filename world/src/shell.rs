@@ -137,11 +137,11 @@ pub fn run_world<T: Transport>(
                 last_resend = Instant::now();
             }
             if wait_start.elapsed() > options.hang_timeout {
-                for p in 0..n {
-                    if awaiting[p] {
+                for (p, waiting) in awaiting.iter_mut().enumerate() {
+                    if *waiting {
                         tracing::error!(tick = t, participant = %world.participants()[p].name, "no command within the hang limit");
                         world.mark_gone(p as u8, DeathCause::Hung);
-                        awaiting[p] = false;
+                        *waiting = false;
                     }
                 }
             }
@@ -211,13 +211,8 @@ fn handshake(
             return Ok(());
         }
         if start.elapsed() > timeout {
-            let missing = world
-                .participants()
-                .iter()
-                .zip(&hello)
-                .filter(|(_, h)| !**h)
-                .map(|(p, _)| p.name.clone())
-                .collect();
+            let missing =
+                world.participants().iter().zip(&hello).filter(|(_, h)| !**h).map(|(p, _)| p.name.clone()).collect();
             return Err(WorldError::Startup { missing, timeout });
         }
         inbox.recv(POLL, &mut |bytes| match wire::decode::<Upstream>(bytes) {

@@ -11,7 +11,9 @@ use protocol::event::{DeathCause, EventKind, MissionEvent, Outcome};
 use protocol::messages::Pose;
 use protocol::names::Role;
 use protocol::report::{RoverFate, WorldSummary};
-use protocol::wire::{ArmAction, Brief, CacheHint, Command, DriveCommand, GoalSighting, Images, Notice, SensorFrame, Tick};
+use protocol::wire::{
+    ArmAction, Brief, CacheHint, Command, DriveCommand, GoalSighting, Images, Notice, SensorFrame, Tick,
+};
 
 use crate::body::Body;
 use crate::ether::Ether;
@@ -160,10 +162,19 @@ impl World {
         let i = usize::from(p);
         let sensors = match &self.bodies[i] {
             Some(body) => self.sense(body),
-            None => SensorFrame { pose: self.brief.lander, lander: self.brief.lander, battery: 1.0, daylight: true, ..SensorFrame::default() },
+            None => SensorFrame {
+                pose: self.brief.lander,
+                lander: self.brief.lander,
+                battery: 1.0,
+                daylight: true,
+                ..SensorFrame::default()
+            },
         };
-        let images = (!self.bench_payload.is_empty())
-            .then(|| Images { width: 256, height: (self.bench_payload.len() / 512) as u16, stereo: &self.bench_payload });
+        let images = (!self.bench_payload.is_empty()).then(|| Images {
+            width: 256,
+            height: (self.bench_payload.len() / 512) as u16,
+            stereo: &self.bench_payload,
+        });
         let is_station = self.participants[i].role == Role::Lander;
         Tick {
             tick: self.tick,
@@ -254,7 +265,9 @@ impl World {
         let top = self.config.rover.top_speed_mps;
         for i in 0..self.participants.len() {
             let staged = self.staged[i];
-            let Some(body) = self.bodies[i].as_mut() else { continue };
+            let Some(body) = self.bodies[i].as_mut() else {
+                continue;
+            };
             body.drive(self.tick, staged.drive, top, dt, self.zone.size_m);
             if let Some(c) = body.carrying {
                 let cache = &mut self.zone.caches[usize::from(c)];
@@ -291,7 +304,9 @@ impl World {
 
     fn apply_arm(&mut self, i: usize, arm: ArmAction) {
         let name = self.participants[i].name.clone();
-        let Some(body) = self.bodies[i].as_mut() else { return };
+        let Some(body) = self.bodies[i].as_mut() else {
+            return;
+        };
         match arm {
             ArmAction::None => {}
             ArmAction::PickUp if body.carrying.is_none() => {
@@ -312,7 +327,9 @@ impl World {
             }
             ArmAction::PickUp => {}
             ArmAction::Drop => {
-                let Some(k) = body.carrying.take() else { return };
+                let Some(k) = body.carrying.take() else {
+                    return;
+                };
                 let home = body.distance_to(self.zone.lander_x_m, self.zone.lander_y_m) <= HOME_RANGE_M;
                 let cache = &mut self.zone.caches[usize::from(k)];
                 if home {
@@ -324,11 +341,10 @@ impl World {
             }
             ArmAction::DeployBeacon => {
                 let (x, y) = (body.x_m, body.y_m);
-                let near = self
-                    .zone
-                    .caches
-                    .iter()
-                    .position(|c| c.state == CacheState::Lying && (c.x_m - x).hypot(c.y_m - y) <= self.config.rover.goal_camera_range_m);
+                let near = self.zone.caches.iter().position(|c| {
+                    c.state == CacheState::Lying
+                        && (c.x_m - x).hypot(c.y_m - y) <= self.config.rover.goal_camera_range_m
+                });
                 if let Some(k) = near {
                     self.world_event(EventKind::BeaconDeployed { cache: k as u8, x_m: round_cm(x), y_m: round_cm(y) });
                 }

@@ -82,8 +82,8 @@ fn zenoh_conforms() {
     let listener = super::zenoh::ZenohTransport::new(listener);
     let mut first = Some(listener);
     suite(move || {
-        first.take().unwrap_or_else(|| {
-            super::zenoh::ZenohTransport::new(super::zenoh::open_session(&[], &locators).unwrap())
-        })
+        first
+            .take()
+            .unwrap_or_else(|| super::zenoh::ZenohTransport::new(super::zenoh::open_session(&[], &locators).unwrap()))
     });
 }

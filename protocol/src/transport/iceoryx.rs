@@ -27,6 +27,9 @@ const QUEUE_DEPTH: usize = 4;
 /// Most subscribers (and listeners) of one channel: the owner and one spare.
 const MAX_RECEIVERS: usize = 2;
 
+/// A channel's data service and its companion event service.
+type Services = (PubSubFactory<ipc::Service, [u8], ()>, EventFactory<ipc::Service>);
+
 /// One iceoryx2 node of this process.
 pub struct IceoryxTransport {
     node: Node<ipc::Service>,
@@ -46,11 +49,7 @@ impl IceoryxTransport {
         Ok(Self { node })
     }
 
-    fn services(
-        &self,
-        topic: &str,
-        spec: ChannelSpec,
-    ) -> Result<(PubSubFactory<ipc::Service, [u8], ()>, EventFactory<ipc::Service>), TransportError> {
+    fn services(&self, topic: &str, spec: ChannelSpec) -> Result<Services, TransportError> {
         let data_name = ServiceName::new(topic).map_err(|e| open_error(topic, format!("{e:?}")))?;
         let event_topic = format!("{topic}/event");
         let event_name = ServiceName::new(&event_topic).map_err(|e| open_error(topic, format!("{e:?}")))?;
@@ -119,7 +118,9 @@ pub fn release_domain_if_idle() -> bool {
         return false;
     }
     let prefix = config.global.prefix.to_string();
-    let Ok(entries) = std::fs::read_dir("/dev/shm") else { return false };
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return false;
+    };
     let mut removed = false;
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
@@ -134,14 +135,14 @@ pub struct IceoryxOutbox {
     publisher: Publisher<ipc::Service, [u8], ()>,
     notifier: Notifier<ipc::Service>,
     topic: String,
-    _services: (PubSubFactory<ipc::Service, [u8], ()>, EventFactory<ipc::Service>),
+    _services: Services,
 }
 
 pub struct IceoryxInbox {
     subscriber: Subscriber<ipc::Service, [u8], ()>,
     listener: Listener<ipc::Service>,
     topic: String,
-    _services: (PubSubFactory<ipc::Service, [u8], ()>, EventFactory<ipc::Service>),
+    _services: Services,
 }
 
 impl Outbox for IceoryxOutbox {
@@ -182,9 +183,7 @@ impl IceoryxInbox {
                     n += 1;
                 }
                 Ok(None) => return Ok(n),
-                Err(e) => {
-                    return Err(TransportError::Receive { topic: self.topic.clone(), reason: format!("{e:?}") })
-                }
+                Err(e) => return Err(TransportError::Receive { topic: self.topic.clone(), reason: format!("{e:?}") }),
             }
         }
     }

@@ -24,9 +24,7 @@ impl MemoryTransport {
 
     fn channel(&self, topic: &str) -> Channel {
         let mut map = self.channels.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        map.entry(topic.to_owned())
-            .or_insert_with(crossbeam_channel::unbounded)
-            .clone()
+        map.entry(topic.to_owned()).or_insert_with(crossbeam_channel::unbounded).clone()
     }
 }
 

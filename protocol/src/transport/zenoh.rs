@@ -81,7 +81,8 @@ impl Outbox for ZenohOutbox {
 
 impl Inbox for ZenohInbox {
     fn recv(&mut self, timeout: Duration, on_message: &mut dyn FnMut(&[u8])) -> Result<usize, TransportError> {
-        let err = |e: &dyn std::fmt::Display| TransportError::Receive { topic: self.topic.clone(), reason: e.to_string() };
+        let err =
+            |e: &dyn std::fmt::Display| TransportError::Receive { topic: self.topic.clone(), reason: e.to_string() };
         let Some(first) = self.subscriber.recv_timeout(timeout).map_err(|e| err(&e))? else {
             return Ok(0);
         };
@@ -111,11 +112,7 @@ impl Transport for ZenohTransport {
     }
 
     fn inbox(&self, topic: &str, _spec: ChannelSpec) -> Result<ZenohInbox, TransportError> {
-        let subscriber = self
-            .session
-            .declare_subscriber(topic.to_owned())
-            .wait()
-            .map_err(|e| open_error(topic, e))?;
+        let subscriber = self.session.declare_subscriber(topic.to_owned()).wait().map_err(|e| open_error(topic, e))?;
         Ok(ZenohInbox { subscriber, topic: topic.to_owned() })
     }
 }
