@@ -14,8 +14,10 @@ use crate::transport::{ChannelSpec, Inbox, Outbox, Transport, TransportError};
 use crate::wire::{self, Command, Downstream, Tick, Upstream, WireError};
 
 /// Channel sizes every side agrees on.
-pub const TICK_CHANNEL: ChannelSpec = ChannelSpec { max_message_bytes: 128 * 1024, max_senders: 2 };
-pub const COMMAND_CHANNEL: ChannelSpec = ChannelSpec { max_message_bytes: 16 * 1024, max_senders: 16 };
+/// The world sends one tick at a time (tick 0 perhaps repeated, and an old repeat may go).
+pub const TICK_CHANNEL: ChannelSpec = ChannelSpec { max_message_bytes: 128 * 1024, max_senders: 2, queue_depth: 2 };
+/// A command per tick, and now and then a note from the lander.
+pub const COMMAND_CHANNEL: ChannelSpec = ChannelSpec { max_message_bytes: 16 * 1024, max_senders: 16, queue_depth: 4 };
 
 /// How often an unanswered hello is repeated.
 pub const HELLO_PERIOD: Duration = Duration::from_millis(100);

@@ -80,16 +80,12 @@ pub fn run_world<T: Transport>(
     let mut gone: Vec<(u8, DeathCause)> = Vec::new();
     loop {
         let t = world.tick();
-        // Write every tick first, then wake everyone: no rover preempts the writing.
+        // Wake each rover as soon as its tick is written: it works while the next one is.
         for p in 0..n as u8 {
             awaiting[usize::from(p)] = world.in_lockstep(p);
             if world.in_lockstep(p) {
                 send_tick(&mut outboxes[usize::from(p)], world, p)?;
-            }
-        }
-        for (p, out) in outboxes.iter_mut().enumerate() {
-            if awaiting[p] {
-                out.wake()?;
+                outboxes[usize::from(p)].wake()?;
             }
         }
         let wait_start = Instant::now();

@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use super::{ChannelSpec, Inbox, Outbox, Transport};
 
-const SPEC: ChannelSpec = ChannelSpec { max_message_bytes: 1024, max_senders: 4 };
+const SPEC: ChannelSpec = ChannelSpec { max_message_bytes: 1024, max_senders: 4, queue_depth: 8 };
 
 fn unique(topic: &str) -> String {
     crate::names::MissionNames::new(&crate::names::new_mission_id(0)).topic(topic)

@@ -22,10 +22,8 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 
 use super::{open_error, ChannelSpec, Inbox, Outbox, Transport, TransportError};
 
-/// Queue depth of each publisher → subscriber connection.
-const QUEUE_DEPTH: usize = 4;
-/// Most subscribers (and listeners) of one channel: the owner and one spare.
-const MAX_RECEIVERS: usize = 2;
+/// Most subscribers (and listeners) of one channel: its one owner.
+const MAX_RECEIVERS: usize = 1;
 
 /// A channel's data service and its companion event service.
 type Services = (PubSubFactory<ipc::Service, [u8], ()>, EventFactory<ipc::Service>);
@@ -59,7 +57,8 @@ impl IceoryxTransport {
             .publish_subscribe::<[u8]>()
             .max_publishers(spec.max_senders)
             .max_subscribers(MAX_RECEIVERS)
-            .subscriber_max_buffer_size(QUEUE_DEPTH)
+            .subscriber_max_buffer_size(spec.queue_depth)
+            .subscriber_max_borrowed_samples(1)
             .history_size(0)
             .max_nodes(spec.max_senders + MAX_RECEIVERS + 1)
             .open_or_create()
@@ -212,6 +211,7 @@ impl Transport for IceoryxTransport {
         let publisher = data
             .publisher_builder()
             .initial_max_slice_len(spec.max_message_bytes)
+            .max_loaned_samples(1)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| open_error(topic, format!("{e:?}")))?;

@@ -51,6 +51,9 @@ pub struct ChannelSpec {
     pub max_message_bytes: usize,
     /// Most outboxes that may send into the channel at once.
     pub max_senders: usize,
+    /// Messages each sender may have in flight before the oldest is dropped.
+    /// Small queues keep a shared-memory pool small enough to stay in cache.
+    pub queue_depth: usize,
 }
 
 /// The sending end of a channel.
