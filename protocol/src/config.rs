@@ -19,6 +19,8 @@ pub struct MissionConfig {
     pub radio: RadioSection,
     pub rover: RoverSection,
     pub supervision: SupervisionSection,
+    pub site: SiteSection,
+    pub power: PowerSection,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,6 +52,16 @@ pub struct TerrainSection {
     pub seed: u64,
     /// Side of the square zone.
     pub size_m: f64,
+    /// Golombek–Rapp rock abundance k (cumulative area fraction of rocks): 0.19 Pathfinder, 0.07 Viking 1.
+    pub rock_k: f64,
+    /// A 16-bit grayscale PNG or PGM heightmap used instead of the generated base heightfield.
+    pub dem: Option<std::path::PathBuf>,
+    /// Metres per DEM pixel.
+    pub cell_size_m: f64,
+    /// Metres per 16-bit DEM count.
+    pub height_scale_m: f64,
+    /// Height of DEM count 0, metres.
+    pub height_offset_m: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -98,7 +110,7 @@ impl Default for FleetSection {
 
 impl Default for TerrainSection {
     fn default() -> Self {
-        Self { seed: 1, size_m: 1000.0 }
+        Self { seed: 1, size_m: 1000.0, rock_k: 0.19, dem: None, cell_size_m: 1.0, height_scale_m: 0.01, height_offset_m: 0.0 }
     }
 }
 
@@ -117,6 +129,46 @@ impl Default for RoverSection {
 impl Default for SupervisionSection {
     fn default() -> Self {
         Self { hang_timeout_s: 10.0 }
+    }
+}
+
+/// Where and when on Mars the mission lands (the sun and the seasons follow).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SiteSection {
+    /// Planetocentric latitude, degrees north.
+    pub latitude_deg: f64,
+    /// Longitude, degrees east (the Pathfinder site is 33.22° W = −33.22).
+    pub longitude_deg: f64,
+    /// UTC time of tick 0, RFC 3339 (default: Pathfinder's landing).
+    pub start_utc: String,
+}
+
+impl Default for SiteSection {
+    fn default() -> Self {
+        Self { latitude_deg: 19.13, longitude_deg: -33.22, start_utc: "1997-07-04T16:56:55Z".to_owned() }
+    }
+}
+
+/// The rover's energy budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PowerSection {
+    /// Electrical power at full speed, W (the paper: 35 W, about 6 h from a full battery).
+    pub drive_power_w: f64,
+    /// Hours at full speed a full battery lasts.
+    pub full_speed_hours: f64,
+    /// Solar panel area, m².
+    pub panel_area_m2: f64,
+    /// Panel efficiency, 0–1.
+    pub panel_efficiency: f64,
+    /// Sols until the battery can no longer hold charge (the paper: one week).
+    pub battery_lifetime_sol: f64,
+}
+
+impl Default for PowerSection {
+    fn default() -> Self {
+        Self { drive_power_w: 35.0, full_speed_hours: 6.0, panel_area_m2: 0.25, panel_efficiency: 0.18, battery_lifetime_sol: 7.0 }
     }
 }
 
@@ -215,6 +267,21 @@ impl MissionConfig {
         }
         if !(self.rover.beacon_period_s > 0.0) {
             return Err(bad("rover.beacon_period_s", "must be > 0".into()));
+        }
+        if !(self.terrain.rock_k >= 0.0 && self.terrain.rock_k <= 0.5) {
+            return Err(bad("terrain.rock_k", format!("must be in [0, 0.5] (Pathfinder 0.19, Viking 1 0.07), found {}", self.terrain.rock_k)));
+        }
+        if !(self.terrain.cell_size_m > 0.0) {
+            return Err(bad("terrain.cell_size_m", format!("must be > 0, found {}", self.terrain.cell_size_m)));
+        }
+        if !(self.terrain.height_scale_m > 0.0) {
+            return Err(bad("terrain.height_scale_m", format!("must be > 0, found {}", self.terrain.height_scale_m)));
+        }
+        if !(self.site.latitude_deg.abs() <= 90.0) {
+            return Err(bad("site.latitude_deg", format!("must be within ±90, found {}", self.site.latitude_deg)));
+        }
+        if !(self.power.drive_power_w > 0.0 && self.power.full_speed_hours > 0.0 && self.power.battery_lifetime_sol > 0.0) {
+            return Err(bad("power", "drive_power_w, full_speed_hours and battery_lifetime_sol must be > 0".into()));
         }
         if !(self.supervision.hang_timeout_s > 0.0) {
             return Err(bad("supervision.hang_timeout_s", "must be > 0".into()));

@@ -3,6 +3,9 @@
 //! through the [`Tick`](protocol::wire::Tick)s it is handed.
 
 pub mod body;
+pub mod sensors;
+pub mod sol;
+pub mod terrain;
 pub mod ether;
 pub mod map;
 pub mod mirror;

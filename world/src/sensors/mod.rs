@@ -1,0 +1,2 @@
+//! What a rover senses: stereo pair and goal camera rendered from the
+//! terrain, inertial sensors, odometry, sun sensor, temperature, battery.
