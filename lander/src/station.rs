@@ -11,7 +11,7 @@ use std::sync::mpsc::Sender;
 
 use protocol::config::ParticipantSpec;
 use protocol::event::EventKind;
-use protocol::link::Transmitter;
+use protocol::link::{Reassembler, Transmitter};
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
@@ -42,6 +42,7 @@ pub struct Station {
     scouts_done: BTreeSet<u8>,
     sent_home: bool,
     radio: Transmitter,
+    receiver: Reassembler,
     events: Vec<EventKind>,
     /// Where notices about the lockstep go (the supervisor), if anywhere.
     notices: Option<Sender<Notice>>,
@@ -60,6 +61,7 @@ impl Station {
             scouts_done: BTreeSet::new(),
             sent_home: false,
             radio: Transmitter::default(),
+            receiver: Reassembler::default(),
             events: Vec::new(),
             notices: None,
             on_record: None,
@@ -146,11 +148,8 @@ impl Participant for Station {
         }
         let mut changed = false;
         for frame in &tick.radio_in {
-            match RadioMessage::decode(frame.payload) {
-                Ok(m) => changed |= self.hear(frame.sender, m),
-                Err(e) => {
-                    tracing::debug!(sender = frame.sender, error = %e, "rejected a radio frame");
-                }
+            if let Some(m) = self.receiver.accept(frame) {
+                changed |= self.hear(frame.sender, m);
             }
         }
         if changed {

@@ -110,6 +110,16 @@ pub enum RadioMessage {
     Takeover { task: u8 },
     /// The lander's order to one participant (by its lockstep index).
     Dispatch { to: u8, order: DispatchOrder },
+    /// Part `index` of `count` of a message too long for one frame; `data`
+    /// is a slice of that message's encoding. Rides in the original's class.
+    Fragment {
+        class: MessageClass,
+        message: u16,
+        index: u16,
+        count: u16,
+        #[serde(with = "serde_bytes")]
+        data: Vec<u8>,
+    },
 }
 
 impl RadioMessage {
@@ -126,6 +136,7 @@ impl RadioMessage {
             | RadioMessage::Dispatch { .. } => MessageClass::Beacon,
             RadioMessage::Path { .. } | RadioMessage::MapDelta { .. } => MessageClass::PathMap,
             RadioMessage::Image { .. } => MessageClass::Image,
+            RadioMessage::Fragment { class, .. } => *class,
         }
     }
 

@@ -75,6 +75,8 @@ pub struct RadioFrame<'a> {
     /// Per-sender sequence number.
     pub seq: u32,
     pub class: MessageClass,
+    /// CRC-32 of the payload, stamped by the world; receivers check it.
+    pub crc: u32,
     #[serde(borrow, with = "serde_bytes")]
     pub payload: &'a [u8],
 }
@@ -139,6 +141,15 @@ pub struct Brief {
     pub beacon_period_ticks: u32,
 }
 
+/// What a participant's modem tells it each tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LinkStatus {
+    /// The beacon-class queue (acquisition, return) is full: send nothing more of it until this clears.
+    pub hold_back: bool,
+    /// Bytes waiting in the modem's queues.
+    pub queued_bytes: u32,
+}
+
 /// World → participant, once a tick.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tick<'a> {
@@ -151,6 +162,7 @@ pub struct Tick<'a> {
     /// Frames whose last bit arrives this tick, ordered (tick, sender, seq).
     #[serde(borrow)]
     pub radio_in: Vec<RadioFrame<'a>>,
+    pub link: LinkStatus,
     pub notices: Vec<Notice>,
 }
 
@@ -223,7 +235,14 @@ mod tests {
             brief: None,
             sensors: SensorFrame::default(),
             images: Some(Images { width: 10, height: 50, stereo: &image }),
-            radio_in: vec![RadioFrame { sender: 1, seq: 9, class: MessageClass::Beacon, payload: &frame_bytes }],
+            radio_in: vec![RadioFrame {
+                sender: 1,
+                seq: 9,
+                class: MessageClass::Beacon,
+                crc: 0,
+                payload: &frame_bytes,
+            }],
+            link: LinkStatus::default(),
             notices: vec![],
         });
         let mut buf = Vec::new();

@@ -6,7 +6,7 @@
 //! rover waits for the lander's dispatch, fetches the cache and brings it home.
 
 use protocol::event::EventKind;
-use protocol::link::Transmitter;
+use protocol::link::{Reassembler, Transmitter};
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
@@ -50,6 +50,7 @@ pub struct Controller {
     reported: Vec<bool>,
     activity: RoverActivity,
     radio: Transmitter,
+    receiver: Reassembler,
     events: Vec<EventKind>,
 }
 
@@ -63,6 +64,7 @@ impl Controller {
             reported: Vec::new(),
             activity: RoverActivity::Idle,
             radio: Transmitter::default(),
+            receiver: Reassembler::default(),
             events: Vec::new(),
         }
     }
@@ -86,10 +88,7 @@ impl Controller {
 
     fn handle_radio(&mut self, tick: &Tick<'_>) {
         for frame in &tick.radio_in {
-            let Ok(message) = RadioMessage::decode(frame.payload) else {
-                tracing::debug!(sender = frame.sender, "rejected a radio frame");
-                continue;
-            };
+            let Some(message) = self.receiver.accept(frame) else { continue };
             if let RadioMessage::Dispatch { to, order } = message {
                 if to != self.index {
                     continue;

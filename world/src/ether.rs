@@ -1,16 +1,17 @@
-//! The radio ether: the world knows every modem, applies the link model to
-//! each frame a participant put on the air, and hands it to every other
-//! participant in the tick its last bit arrives, ordered (tick, sender, seq).
-//! Radio rides the lockstep, so delivery is deterministic by construction.
+//! The radio ether: the world knows every modem, queues each frame a
+//! participant put on the air in that sender's [`Modem`], and hands it to
+//! every other participant in the tick after its last bit went out, ordered
+//! (tick, sender, seq). Radio rides the lockstep, so delivery is
+//! deterministic by construction, and no rover can exceed its rate.
 //!
 //! The channel here is ideal (everyone in range, no loss); range, line of
 //! sight and seeded loss come with the radio issue.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
-use protocol::link::{LinkReport, Modem, Scheduled};
+use protocol::link::{frame_crc, Completed, LinkReport, Modem, Offered, QueueLimits};
 use protocol::messages::MessageClass;
-use protocol::wire::RadioFrame;
+use protocol::wire::{LinkStatus, RadioFrame};
 
 /// A frame on the air, stamped by the world.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,36 +22,42 @@ pub struct AirFrame {
     pub air_tick: u64,
     pub delivery_tick: u64,
     pub on_air_bytes: usize,
-    /// Not delivered: the modem's backlog was full or the frame too large.
+    /// Sent but not received by anyone (channel loss).
     pub lost: bool,
+    pub crc: u32,
     pub payload: Vec<u8>,
 }
 
 pub struct Ether {
     modems: Vec<Modem>,
-    next_seq: Vec<u32>,
-    /// Frames on the air, keyed (delivery tick, sender, seq).
-    in_flight: BTreeMap<(u64, u8, u32), AirFrame>,
+    /// Payloads queued in a modem or on the air, by (sender, frame id).
+    waiting: HashMap<(u8, u64), Vec<u8>>,
+    /// Frames sent, keyed (delivery tick, sender, seq).
+    in_flight: BTreeMap<(u64, u8, u64), AirFrame>,
     /// Frames arriving this tick, in key order.
     due: Vec<AirFrame>,
-    /// Every frame put on the air this tick (lost ones too), for the mirror.
+    /// Every frame whose last bit went out this tick, for the mirror.
     sent: Vec<AirFrame>,
     mirror: bool,
+    completed: Vec<Completed>,
+    dropped: Vec<u64>,
 }
 
 impl Ether {
-    pub fn new(participants: usize, bit_rate_bps: u64, max_backlog_s: f64, mirror: bool) -> Self {
+    pub fn new(participants: usize, bit_rate_bps: u64, mirror: bool) -> Self {
         Self {
-            modems: (0..participants).map(|_| Modem::new(bit_rate_bps, max_backlog_s)).collect(),
-            next_seq: vec![0; participants],
+            modems: (0..participants).map(|_| Modem::new(bit_rate_bps, QueueLimits::default())).collect(),
+            waiting: HashMap::new(),
             in_flight: BTreeMap::new(),
             due: Vec::new(),
             sent: Vec::new(),
             mirror,
+            completed: Vec::new(),
+            dropped: Vec::new(),
         }
     }
 
-    /// Moves the frames whose last bit arrives at `tick` to the due list.
+    /// Moves the frames delivered at `tick` to the due list.
     pub fn begin_tick(&mut self, tick: u64) {
         self.due.clear();
         self.sent.clear();
@@ -64,55 +71,65 @@ impl Ether {
 
     /// The frames `receiver` hears this tick: everything due but its own.
     pub fn frames_for(&self, receiver: u8) -> impl Iterator<Item = RadioFrame<'_>> {
-        self.due.iter().filter(move |f| f.sender != receiver).map(|f| RadioFrame {
+        self.due.iter().filter(move |f| f.sender != receiver && !f.lost).map(|f| RadioFrame {
             sender: f.sender,
             seq: f.seq,
             class: f.class,
+            crc: f.crc,
             payload: &f.payload,
         })
     }
 
-    /// Puts `frame` of participant `sender` on the air at `tick`. The world,
-    /// not the sender, stamps sender and seq.
-    pub fn transmit(&mut self, tick: u64, sender: u8, frame: &RadioFrame<'_>) -> Scheduled {
-        let s = usize::from(sender);
-        let seq = self.next_seq[s];
-        self.next_seq[s] += 1;
-        let scheduled = self.modems[s].send(tick, frame.class, frame.payload.len());
-        let mut air = AirFrame {
-            sender,
-            seq,
-            class: frame.class,
-            air_tick: tick,
-            delivery_tick: tick,
-            on_air_bytes: frame.payload.len() + protocol::link::FRAME_OVERHEAD,
-            lost: true,
-            payload: frame.payload.to_vec(),
-        };
-        if let Scheduled::OnAir { air_tick, delivery_tick, on_air_bytes } = scheduled {
-            air.air_tick = air_tick;
-            air.delivery_tick = delivery_tick;
-            air.on_air_bytes = on_air_bytes;
-            air.lost = false;
-        }
-        if self.mirror {
-            self.sent.push(air.clone());
-        }
-        if !air.lost {
-            self.in_flight.insert((air.delivery_tick, sender, seq), air);
-        }
-        scheduled
+    /// What participant `p`'s modem tells it.
+    pub fn status(&self, p: u8) -> LinkStatus {
+        let m = &self.modems[usize::from(p)];
+        LinkStatus { hold_back: m.hold_back(), queued_bytes: m.queued_bytes() as u32 }
     }
 
-    /// Frames put on the air this tick (only kept when mirroring).
+    /// Offers `frame` of participant `sender` to its modem. The world, not
+    /// the sender, stamps sender, seq and CRC.
+    pub fn offer(&mut self, sender: u8, frame: &RadioFrame<'_>) -> Offered {
+        let offered = self.modems[usize::from(sender)].offer(frame.class, frame.payload.len(), None);
+        if let Offered::Queued { id } | Offered::QueuedDropping { id, .. } = offered {
+            self.waiting.insert((sender, id), frame.payload.to_vec());
+        }
+        offered
+    }
+
+    /// Runs every modem for tick `tick`: frames whose last bit goes out are
+    /// put in flight for the next tick.
+    pub fn run_tick(&mut self, tick: u64) {
+        for (s, modem) in self.modems.iter_mut().enumerate() {
+            let sender = s as u8;
+            modem.take_dropped(&mut self.dropped);
+            for id in self.dropped.drain(..) {
+                self.waiting.remove(&(sender, id));
+            }
+            modem.run_tick(tick, &mut self.completed);
+            for c in self.completed.drain(..) {
+                let payload = self.waiting.remove(&(sender, c.id)).unwrap_or_default();
+                let frame = AirFrame {
+                    sender,
+                    seq: c.id as u32,
+                    class: c.class,
+                    air_tick: c.air_tick,
+                    delivery_tick: c.delivery_tick,
+                    on_air_bytes: c.on_air_bytes,
+                    lost: false,
+                    crc: frame_crc(&payload),
+                    payload,
+                };
+                if self.mirror {
+                    self.sent.push(frame.clone());
+                }
+                self.in_flight.insert((c.delivery_tick, sender, c.id), frame);
+            }
+        }
+    }
+
+    /// Frames whose last bit went out this tick (only kept when mirroring).
     pub fn sent_this_tick(&self) -> &[AirFrame] {
         &self.sent
-    }
-
-    pub fn end_tick(&mut self, tick: u64) {
-        for m in &mut self.modems {
-            m.finish_tick(tick);
-        }
     }
 
     pub fn report(&self, sender: u8) -> LinkReport {

@@ -102,7 +102,7 @@ impl World {
         };
         let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
         let mut world = Self {
-            ether: Ether::new(n, config.radio.bit_rate_bps, config.radio.max_backlog_s, options.mirror),
+            ether: Ether::new(n, config.radio.bit_rate_bps, options.mirror),
             config: config.clone(),
             bench_payload: vec![0x5a; options.bench_payload_bytes],
             options,
@@ -182,6 +182,7 @@ impl World {
             sensors,
             images,
             radio_in: self.ether.frames_for(p).collect(),
+            link: self.ether.status(p),
             notices: if is_station { self.notices.clone() } else { Vec::new() },
         }
     }
@@ -223,7 +224,7 @@ impl World {
         }
         self.staged[i] = Staged { drive: command.drive, arm: command.arm, done: command.done };
         for frame in &command.radio_out {
-            self.ether.transmit(self.tick, p, frame);
+            self.ether.offer(p, frame);
         }
         for kind in &command.events {
             self.push_event(i, kind.clone());
@@ -282,7 +283,7 @@ impl World {
             self.check_end();
         }
         self.notices.clear();
-        self.ether.end_tick(self.tick);
+        self.ether.run_tick(self.tick);
         MissionEvent::sort(&mut self.events);
         &self.events
     }
