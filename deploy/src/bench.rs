@@ -174,7 +174,13 @@ fn lockstep_processes(ticks: u64, transport: &str, frame_bytes: usize) -> anyhow
 fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
     let config = bench_config();
     let participants = rover_participants(&config);
-    let options = WorldOptions { seed: 0, mirror: false, bench_payload_bytes: frame_bytes, bench_ticks: Some(ticks) };
+    let options = WorldOptions {
+        seed: 0,
+        mirror: false,
+        bench_payload_bytes: frame_bytes,
+        bench_ticks: Some(ticks),
+        faults: Vec::new(),
+    };
     let world = World::new(&config, participants.clone(), options);
     let brains: Vec<(u8, String, Box<dyn Participant + Send>)> = participants
         .iter()

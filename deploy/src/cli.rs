@@ -22,7 +22,7 @@ pub struct Cli {
 pub enum Command {
     /// Run one mission: a lander, a world and one process per rover.
     #[command(
-        after_help = "Examples:\n  bismarc run --seed 7 --max-sim-time 20min\n  bismarc run --transport zenoh --out /tmp/m1\n  bismarc run --pace 1.0            # real time, for demos\n  bismarc run --scouts 1 --retrievals 3\n\nThe run folder (default runs/<mission-id>/) holds report.json, events.jsonl,\nlogs/<process>.jsonl, map.png, and while running pids.json and zenoh.json."
+        after_help = "Examples:\n  bismarc run --seed 7 --max-sim-time 20min\n  bismarc run --transport zenoh --out /tmp/m1\n  bismarc run --pace 1.0            # real time, for demos\n  bismarc run --scouts 1 --retrievals 3\n  bismarc run --kill scout@2h        # SIGKILL the scout two sim hours in\n  bismarc run --fault cut:retrieval-1@10min..20min\n\nThe run folder (default runs/<mission-id>/) holds report.json, events.jsonl,\nlogs/<process>.jsonl, map.png, and while running pids.json and zenoh.json."
     )]
     Run(RunArgs),
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
@@ -68,6 +68,24 @@ pub struct RunArgs {
     /// Number of retrieval rovers (overrides the config).
     #[arg(long)]
     pub retrievals: Option<u32>,
+    /// Inject a fault, KIND:NAME@TIME[..TIME] (repeatable): kill (SIGKILL), hang (SIGSTOP),
+    /// cut (modem silent), flood (modem saturates its link with junk). NAME: a process or a role.
+    #[arg(long = "fault", value_name = "KIND:NAME@TIME[..TIME]")]
+    pub faults: Vec<protocol::fault::Fault>,
+    /// Shorthand for --fault kill:NAME@TIME (repeatable).
+    #[arg(long = "kill", value_name = "NAME@TIME", value_parser = parse_kill)]
+    pub kills: Vec<protocol::fault::Fault>,
+}
+
+impl RunArgs {
+    /// Every fault of the run, `--kill` ones included.
+    pub fn all_faults(&self) -> Vec<protocol::fault::Fault> {
+        self.faults.iter().chain(&self.kills).cloned().collect()
+    }
+}
+
+fn parse_kill(s: &str) -> Result<protocol::fault::Fault, String> {
+    format!("kill:{s}").parse().map_err(|e: protocol::fault::FaultParseError| e.to_string())
 }
 
 #[derive(Debug, Args)]

@@ -43,10 +43,22 @@ fn run_command(args: &RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let participants = config.participants();
+    for f in args.all_faults() {
+        if f.resolve(&participants).is_none_or(|p| participants[usize::from(p)].role == protocol::names::Role::Lander) {
+            let names: Vec<&str> = participants
+                .iter()
+                .filter(|p| p.role != protocol::names::Role::Lander)
+                .map(|p| p.name.as_str())
+                .collect();
+            eprintln!("bismarc: fault `{f}`: no rover `{}` in this fleet (rovers: {})", f.target, names.join(", "));
+            return ExitCode::from(2);
+        }
+    }
     let mission_id = protocol::names::new_mission_id(args.seed);
     let run_dir = args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&mission_id));
     let result = if args.in_process {
-        twin::run_in_process(args.seed, args.pace, &config, &mission_id, &run_dir).map(|r| {
+        twin::run_in_process(args.seed, args.pace, &args.all_faults(), &config, &mission_id, &run_dir).map(|r| {
             let interrupted = r.outcome == protocol::event::Outcome::Interrupted;
             run::Finished { report: r, interrupted }
         })

@@ -69,6 +69,9 @@ pub fn run_processes(
     if let Some(p) = args.pace {
         lander_args.extend(["--pace".to_owned(), p.to_string()]);
     }
+    for f in args.all_faults() {
+        lander_args.extend(["--fault".to_owned(), f.to_string()]);
+    }
     let stderr = std::fs::File::create(run_dir.join("logs").join("lander.stderr"))?;
     let lander_bin = bin_dir().join("bismarc-lander");
     let child = Command::new(&lander_bin)

@@ -76,6 +76,7 @@ pub fn mission_brains(
 pub fn run_in_process(
     seed: u64,
     pace: Option<f64>,
+    faults: &[protocol::fault::Fault],
     config: &MissionConfig,
     mission_id: &str,
     run_dir: &Path,
@@ -85,7 +86,11 @@ pub fn run_in_process(
     crate::run::prepare_run_dir(run_dir, config)?;
     let names = MissionNames::new(mission_id);
     let participants = config.participants();
-    let world = World::new(config, participants.clone(), WorldOptions { seed, ..WorldOptions::default() });
+    let world = World::new(
+        config,
+        participants.clone(),
+        WorldOptions { seed, faults: faults.to_vec(), ..WorldOptions::default() },
+    );
     let shell = ShellOptions {
         pace,
         hang_timeout: Duration::from_secs_f64(config.supervision.hang_timeout_s),
@@ -96,9 +101,15 @@ pub fn run_in_process(
         std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?,
     );
     let (record_tx, record_rx) = std::sync::mpsc::channel::<MissionRecord>();
-    let station = Station::new((participants.len() - 1) as u8, participants.clone()).with_record_sink(move |r| {
-        let _ = record_tx.send(r.clone());
-    });
+    if faults.iter().any(|f| f.kind == protocol::fault::FaultKind::Hang) {
+        tracing::warn!("the in-process twin cannot hang a thread: hang faults are left out");
+        eprintln!("bismarc: note: --in-process leaves out hang faults (there is no process to SIGSTOP)");
+    }
+    let station = Station::new((participants.len() - 1) as u8, participants.clone())
+        .with_faults(faults)
+        .with_record_sink(move |r| {
+            let _ = record_tx.send(r.clone());
+        });
     let brains = mission_brains(&participants, Some(station));
     let (world, stats) = run_threads(&names, world, brains, &shell, &mut events, &shutdown)?;
     let record = record_rx.try_iter().last().unwrap_or_default();

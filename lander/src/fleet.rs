@@ -22,10 +22,10 @@ use protocol::report::WorldSummary;
 use protocol::transport::iceoryx::{self, IceoryxTransport};
 use protocol::transport::zenoh::{self as zt, ZenohTransport};
 use protocol::transport::{Outbox, Transport};
-use protocol::wire::{self, Notice, Upstream};
+use protocol::wire::{self, Upstream};
 
 use crate::report::{write_json_atomic, ProcessEntry, Report};
-use crate::station::{MissionRecord, Station};
+use crate::station::{MissionRecord, Station, SupervisorOrder};
 use crate::supervisor::{stop_all, Supervised};
 
 /// How long the world may take to come up and print its locators.
@@ -39,6 +39,8 @@ pub struct LanderOptions {
     pub pace: Option<f64>,
     /// Where `bismarc-world` and `bismarc-rover` are.
     pub bin_dir: PathBuf,
+    /// Injected faults (`kill`/`hang` done here, `cut`/`flood` by the world).
+    pub faults: Vec<protocol::fault::Fault>,
 }
 
 /// The world's summary file in the run folder.
@@ -118,7 +120,8 @@ pub fn run_lander(
 
     // The radio station joins the lockstep from its own thread.
     let station_index = (participants.len() - 1) as u8;
-    let (notice_tx, notice_rx) = mpsc::channel::<Notice>();
+    let (order_tx, order_rx) = mpsc::channel::<SupervisorOrder>();
+    let faults = options.faults.clone();
     let station_stop = Arc::new(AtomicBool::new(false));
     let record_path = run_dir.join(RECORD_FILE);
     let station_thread = {
@@ -128,8 +131,10 @@ pub fn run_lander(
         let kind = common.transport;
         let session = session.clone();
         std::thread::Builder::new().name("station".into()).spawn(move || -> anyhow::Result<MissionRecord> {
-            let mut station =
-                Station::new(station_index, participants).with_notices(notice_tx).with_record_sink(move |r| {
+            let mut station = Station::new(station_index, participants)
+                .with_orders(order_tx)
+                .with_faults(&faults)
+                .with_record_sink(move |r| {
                     if let Err(e) = write_json_atomic(&record_path, r) {
                         tracing::error!(error = %e, "cannot write the mission record");
                     }
@@ -178,11 +183,16 @@ pub fn run_lander(
                 }
             }
         }
-        while let Ok(Notice::Hung { participant }) = notice_rx.try_recv() {
-            if let Some(c) = children.iter_mut().find(|c| c.participant == Some(participant)) {
-                tracing::error!(process = %c.name, "hung: killing it");
-                c.killed_as = Some(DeathCause::Hung);
-                c.signal(Signal::SIGKILL);
+        while let Ok(order) = order_rx.try_recv() {
+            let (p, signal, cause) = match order {
+                SupervisorOrder::Kill(p) => (p, Signal::SIGKILL, Some(DeathCause::Killed)),
+                SupervisorOrder::Stop(p) => (p, Signal::SIGSTOP, None),
+                SupervisorOrder::Hung(p) => (p, Signal::SIGKILL, Some(DeathCause::Hung)),
+            };
+            if let Some(c) = children.iter_mut().find(|c| c.participant == Some(p)) {
+                tracing::warn!(process = %c.name, ?order, "signalling a rover");
+                c.killed_as = cause.or(c.killed_as);
+                c.signal(signal);
             }
         }
         while let Ok(name) = gone_rx.try_recv() {
@@ -247,6 +257,9 @@ fn deploy(
     shutdown: &AtomicBool,
 ) -> anyhow::Result<Vec<String>> {
     let mut world_args = vec!["--seed".to_owned(), options.seed.to_string()];
+    for f in &options.faults {
+        world_args.extend(["--fault".to_owned(), f.to_string()]);
+    }
     if let Some(p) = options.pace {
         world_args.extend(["--pace".to_owned(), p.to_string()]);
     }

@@ -23,6 +23,9 @@ struct Args {
     /// Folder holding bismarc-world and bismarc-rover (default: beside this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
+    /// Injected fault KIND:NAME@TIME[..TIME] (repeatable).
+    #[arg(long = "fault")]
+    faults: Vec<protocol::fault::Fault>,
 }
 
 fn main() -> ExitCode {
@@ -49,7 +52,7 @@ fn main() -> ExitCode {
         args.bin_dir.clone().or_else(|| std::env::current_exe().ok()?.parent().map(PathBuf::from)).unwrap_or_default();
     let span = tracing::info_span!("lander", mission = %args.common.mission_id, rover = "lander", role = "lander");
     let _enter = span.enter();
-    let options = LanderOptions { common: args.common, seed: args.seed, pace: args.pace, bin_dir };
+    let options = LanderOptions { common: args.common, seed: args.seed, pace: args.pace, bin_dir, faults: args.faults };
     match run_lander(&options, &config, &shutdown) {
         Ok(report) => {
             tracing::info!(outcome = report.outcome.as_str(), "mission over");

@@ -10,12 +10,25 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::sync::mpsc::Sender;
 
 use protocol::config::ParticipantSpec;
+use protocol::event::DeathCause;
 use protocol::event::EventKind;
+use protocol::fault::{Fault, FaultKind};
 use protocol::link::{Reassembler, Transmitter};
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
 use protocol::wire::{Command, Notice, Tick};
+
+/// What the station asks of the lander's supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SupervisorOrder {
+    /// An injected `kill`: SIGKILL the participant's process now.
+    Kill(u8),
+    /// An injected `hang`: SIGSTOP it.
+    Stop(u8),
+    /// The world declared it hung: SIGKILL it as `hung`.
+    Hung(u8),
+}
 
 /// The durable facts of the mission as the lander heard them.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -44,8 +57,11 @@ pub struct Station {
     radio: Transmitter,
     receiver: Reassembler,
     events: Vec<EventKind>,
-    /// Where notices about the lockstep go (the supervisor), if anywhere.
-    notices: Option<Sender<Notice>>,
+    /// Where orders for the supervisor go, if anywhere (not in the in-process twin).
+    orders: Option<Sender<SupervisorOrder>>,
+    /// Injected kill and hang faults, with the participant they hit.
+    faults: Vec<(u8, Fault)>,
+    retire: Vec<(u8, DeathCause)>,
     /// Called whenever the record changes, to make it durable.
     on_record: Option<RecordSink>,
 }
@@ -63,15 +79,50 @@ impl Station {
             radio: Transmitter::default(),
             receiver: Reassembler::default(),
             events: Vec::new(),
-            notices: None,
+            orders: None,
+            faults: Vec::new(),
+            retire: Vec::new(),
             on_record: None,
         }
     }
 
-    /// Forwards the world's notices (e.g. a hung participant) to `tx`.
-    pub fn with_notices(mut self, tx: Sender<Notice>) -> Self {
-        self.notices = Some(tx);
+    /// Sends supervisor orders (injected faults, hung participants) to `tx`.
+    pub fn with_orders(mut self, tx: Sender<SupervisorOrder>) -> Self {
+        self.orders = Some(tx);
         self
+    }
+
+    /// Carries out the `kill` and `hang` faults among `faults` at their sim times.
+    pub fn with_faults(mut self, faults: &[Fault]) -> Self {
+        self.faults = faults
+            .iter()
+            .filter(|f| matches!(f.kind, FaultKind::Kill | FaultKind::Hang))
+            .filter_map(|f| f.resolve(&self.participants).map(|p| (p, f.clone())))
+            .collect();
+        self
+    }
+
+    fn order(&self, order: SupervisorOrder) {
+        if let Some(tx) = &self.orders {
+            let _ = tx.send(order);
+        }
+    }
+
+    fn inject_faults(&mut self, tick: u64) {
+        let due: Vec<(u8, Fault)> = self.faults.iter().filter(|(_, f)| f.tick_starts(tick)).cloned().collect();
+        for (p, f) in due {
+            let target = self.participants[usize::from(p)].name.clone();
+            tracing::warn!(fault = %f, participant = %target, "injecting a fault");
+            self.events.push(EventKind::FaultInjected { kind: f.kind.as_str().to_owned(), target });
+            match f.kind {
+                FaultKind::Kill => {
+                    self.retire.push((p, DeathCause::Killed));
+                    self.order(SupervisorOrder::Kill(p));
+                }
+                FaultKind::Hang => self.order(SupervisorOrder::Stop(p)),
+                FaultKind::Cut | FaultKind::Flood => {}
+            }
+        }
     }
 
     /// Persists the mission record through `f` whenever it changes.
@@ -141,11 +192,12 @@ impl Participant for Station {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
         self.radio.clear();
         self.events.clear();
-        if let Some(tx) = &self.notices {
-            for n in &tick.notices {
-                let _ = tx.send(*n);
-            }
+        self.retire.clear();
+        for n in &tick.notices {
+            let Notice::Hung { participant } = *n;
+            self.order(SupervisorOrder::Hung(participant));
         }
+        self.inject_faults(tick.tick);
         let mut changed = false;
         for frame in &tick.radio_in {
             if let Some(m) = self.receiver.accept(frame) {
@@ -174,6 +226,7 @@ impl Participant for Station {
             participant: self.index,
             radio_out: self.radio.frames(self.index),
             events: self.events.clone(),
+            retire: self.retire.clone(),
             ..Command::default()
         }
     }

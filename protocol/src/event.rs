@@ -89,6 +89,7 @@ pub enum EventKind {
     CacheReturned { cache: u8, rover: String },
     RoverDied { rover: String, cause: DeathCause },
     RadioRejected { sender: String, reason: String },
+    FaultInjected { kind: String, target: String },
     MissionEnded { outcome: Outcome, caches_returned: u32, caches_total: u32 },
 }
 

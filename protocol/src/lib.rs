@@ -11,6 +11,7 @@
 pub mod clock;
 pub mod config;
 pub mod event;
+pub mod fault;
 pub mod link;
 pub mod lockstep;
 pub mod messages;

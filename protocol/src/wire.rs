@@ -198,6 +198,10 @@ pub struct Command<'a> {
     pub events: Vec<EventKind>,
     /// The participant has nothing left to do.
     pub done: bool,
+    /// Lander station only: participants to take out of the lockstep now,
+    /// with why (an injected kill), so the death falls on the same tick in
+    /// every layout of the processes.
+    pub retire: Vec<(u8, DeathCause)>,
 }
 
 /// Everything that flows to the world.

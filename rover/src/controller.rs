@@ -223,6 +223,7 @@ impl Participant for Controller {
             radio_out: self.radio.frames(self.index),
             events: self.events.clone(),
             done: activity == RoverActivity::Done,
+            retire: Vec::new(),
         }
     }
 }

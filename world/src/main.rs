@@ -39,6 +39,9 @@ struct Args {
     /// Bench: no lander station in the lockstep.
     #[arg(long, hide = true)]
     no_station: bool,
+    /// Injected fault KIND:NAME@TIME[..TIME] (repeatable); the world does `cut` and `flood`.
+    #[arg(long = "fault")]
+    faults: Vec<protocol::fault::Fault>,
 }
 
 fn main() -> ExitCode {
@@ -86,6 +89,7 @@ fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyho
         mirror: args.bench_ticks.is_none(),
         bench_payload_bytes: args.bench_payload,
         bench_ticks: args.bench_ticks,
+        faults: args.faults.clone(),
     };
     let mut world = World::new(config, participants, options);
     let mut mirror = ZenohMirror::new(&session, &names, &senders).map_err(|e| anyhow::anyhow!("{e}"))?;

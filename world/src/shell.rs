@@ -169,11 +169,10 @@ pub fn run_world<T: Transport>(
     let end = Downstream::End { tick: world.tick(), outcome: world.ended().unwrap_or(Outcome::Interrupted) };
     let mut buf = Vec::new();
     wire::encode_vec(&end, &mut buf).map_err(WorldError::Encode)?;
-    for (p, out) in outboxes.iter_mut().enumerate() {
-        if world.in_lockstep(p as u8) {
-            // A participant that vanished meanwhile is the lander's to notice.
-            let _ = out.send(&buf);
-        }
+    for out in &mut outboxes {
+        // Also to participants out of the lockstep: a retired thread of the
+        // in-process twin leaves on it; a dead process never reads it.
+        let _ = out.send(&buf);
     }
     events_out.flush()?;
     Ok(stats)

@@ -8,7 +8,8 @@ use rand_chacha::ChaCha8Rng;
 use protocol::clock::{tick_to_seconds, TICK_SECONDS};
 use protocol::config::{MissionConfig, ParticipantSpec};
 use protocol::event::{DeathCause, EventKind, MissionEvent, Outcome};
-use protocol::messages::Pose;
+use protocol::fault::FaultKind;
+use protocol::messages::{MessageClass, Pose};
 use protocol::names::Role;
 use protocol::report::{RoverFate, WorldSummary};
 use protocol::wire::{
@@ -22,6 +23,8 @@ use crate::zone::{CacheState, Zone};
 /// How close a rover must be to pick a cache up, or to the lander to drop it home.
 const PICK_UP_RANGE_M: f64 = 1.5;
 const HOME_RANGE_M: f64 = 3.0;
+/// Junk frames a flooding modem offers per tick: 8 × 2,055 bytes, more than a tick's 12,500.
+const FLOOD_FRAMES_PER_TICK: usize = 8;
 /// Source name of the world's own events.
 pub const WORLD_SOURCE: &str = "world";
 
@@ -36,6 +39,8 @@ pub struct WorldOptions {
     pub bench_payload_bytes: usize,
     /// Bench only: end after this many ticks instead of the mission's end.
     pub bench_ticks: Option<u64>,
+    /// Injected faults; the world carries out `cut` and `flood` (the lander the rest).
+    pub faults: Vec<protocol::fault::Fault>,
 }
 
 /// What a participant asked for this tick.
@@ -65,6 +70,8 @@ pub struct World {
     seqs: Vec<u32>,
     notices: Vec<Notice>,
     bench_payload: Vec<u8>,
+    /// Faults the world carries out, with the participant they hit.
+    faults: Vec<(u8, protocol::fault::Fault)>,
     ended: Option<Outcome>,
 }
 
@@ -117,8 +124,15 @@ impl World {
             events: Vec::new(),
             seqs: vec![0; n + 1],
             notices: Vec::new(),
+            faults: Vec::new(),
             ended: None,
         };
+        world.faults = world
+            .options
+            .faults
+            .iter()
+            .filter_map(|f| f.resolve(&world.participants).map(|p| (p, f.clone())))
+            .collect();
         world.world_event(EventKind::MissionStarted {
             seed: world.options.seed,
             zone_m: world.zone.size_m,
@@ -223,11 +237,49 @@ impl World {
             return;
         }
         self.staged[i] = Staged { drive: command.drive, arm: command.arm, done: command.done };
-        for frame in &command.radio_out {
-            self.ether.offer(p, frame);
+        if !self.fault_active(p, FaultKind::Cut) {
+            for frame in &command.radio_out {
+                self.ether.offer(p, frame);
+            }
+        }
+        if self.participants[i].role == Role::Lander {
+            for &(victim, cause) in &command.retire {
+                if usize::from(victim) < self.participants.len() {
+                    self.mark_gone(victim, cause);
+                }
+            }
         }
         for kind in &command.events {
             self.push_event(i, kind.clone());
+        }
+    }
+
+    fn fault_active(&self, p: u8, kind: FaultKind) -> bool {
+        self.faults.iter().any(|(q, f)| *q == p && f.kind == kind && f.active_at(self.tick))
+    }
+
+    /// Puts a flooding modem's junk on the air: more than its link carries.
+    fn flood(&mut self) {
+        for k in 0..self.faults.len() {
+            let (p, f) = self.faults[k].clone();
+            if f.tick_starts(self.tick) && matches!(f.kind, FaultKind::Cut | FaultKind::Flood) {
+                let target = self.participants[usize::from(p)].name.clone();
+                let kind = f.kind.as_str().to_owned();
+                self.world_event(EventKind::FaultInjected { kind, target });
+            }
+            if f.kind == FaultKind::Flood && f.active_at(self.tick) && self.gone[usize::from(p)].is_none() {
+                let junk = [0xffu8; protocol::link::MAX_FRAME_DATA];
+                for _ in 0..FLOOD_FRAMES_PER_TICK {
+                    let frame = protocol::wire::RadioFrame {
+                        sender: p,
+                        seq: 0,
+                        class: MessageClass::Image,
+                        crc: 0,
+                        payload: &junk,
+                    };
+                    self.ether.offer(p, &frame);
+                }
+            }
         }
     }
 
@@ -283,6 +335,7 @@ impl World {
             self.check_end();
         }
         self.notices.clear();
+        self.flood();
         self.ether.run_tick(self.tick);
         MissionEvent::sort(&mut self.events);
         &self.events
