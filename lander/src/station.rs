@@ -53,6 +53,10 @@ pub struct Station {
     /// Retrieval rover index → the cache it is busy with.
     busy: BTreeMap<u8, u8>,
     scouts_done: BTreeSet<u8>,
+    /// Each rover's activity as its last beacon said.
+    activity: BTreeMap<u8, RoverActivity>,
+    /// A retrieval rover that took the scout's search over, and whether it finished it.
+    takeover: Option<(u8, bool)>,
     sent_home: bool,
     radio: Transmitter,
     receiver: Reassembler,
@@ -75,6 +79,8 @@ impl Station {
             queue: Vec::new(),
             busy: BTreeMap::new(),
             scouts_done: BTreeSet::new(),
+            activity: BTreeMap::new(),
+            takeover: None,
             sent_home: false,
             radio: Transmitter::default(),
             receiver: Reassembler::default(),
@@ -155,8 +161,24 @@ impl Station {
                 self.busy.remove(&sender);
                 return self.record.returned.insert(cache);
             }
-            RadioMessage::Beacon { activity: RoverActivity::Done, .. } if self.role(sender) == Some(Role::Scout) => {
-                self.scouts_done.insert(sender);
+            RadioMessage::Beacon { activity, .. } => {
+                if activity == RoverActivity::Done && self.role(sender) == Some(Role::Scout) {
+                    self.scouts_done.insert(sender);
+                }
+                if let Some((owner, finished)) = &mut self.takeover {
+                    if *owner == sender && matches!(activity, RoverActivity::Idle | RoverActivity::Done) {
+                        *finished = true;
+                    }
+                }
+                self.activity.insert(sender, activity);
+            }
+            RadioMessage::Takeover { .. } => {
+                let name = self.participants.get(usize::from(sender)).map(|p| p.name.clone()).unwrap_or_default();
+                tracing::warn!(rover = %name, "took over the scout's search");
+                // Two that start on the same tick: the lower index keeps the search.
+                if self.takeover.is_none_or(|(owner, _)| sender < owner) {
+                    self.takeover = Some((sender, false));
+                }
             }
             _ => {}
         }
@@ -165,12 +187,11 @@ impl Station {
 
     fn dispatch(&mut self) {
         while let Some(&cache) = self.queue.first() {
-            let idle = self
-                .participants
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (i as u8, p))
-                .find(|(i, p)| p.role == Role::Retrieval && !self.busy.contains_key(i));
+            let idle = self.participants.iter().enumerate().map(|(i, p)| (i as u8, p)).find(|(i, p)| {
+                p.role == Role::Retrieval
+                    && !self.busy.contains_key(i)
+                    && self.activity.get(i).is_none_or(|a| *a == RoverActivity::Idle)
+            });
             let Some((rover, spec)) = idle else { return };
             let name = spec.name.clone();
             self.queue.remove(0);
@@ -212,7 +233,8 @@ impl Participant for Station {
         self.dispatch();
         let scouts = self.participants.iter().filter(|p| p.role == Role::Scout).count();
         let all_home = self.queue.is_empty() && self.busy.is_empty();
-        if !self.sent_home && self.scouts_done.len() == scouts && all_home {
+        let scouted = self.scouts_done.len() == scouts || self.takeover.is_some_and(|(_, finished)| finished);
+        if !self.sent_home && scouted && all_home {
             self.sent_home = true;
             for (i, p) in self.participants.clone().iter().enumerate() {
                 if p.role == Role::Retrieval {

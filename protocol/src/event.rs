@@ -79,18 +79,66 @@ impl DeathCause {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
-    MissionStarted { seed: u64, zone_m: f64, caches: u32, participants: Vec<String> },
-    CachePlaced { cache: u8, x_m: f64, y_m: f64, hint_x_m: f64, hint_y_m: f64, hint_radius_m: f64 },
-    ActivityChanged { activity: crate::messages::RoverActivity },
-    CacheSighted { cache: u8, x_m: f64, y_m: f64 },
-    BeaconDeployed { cache: u8, x_m: f64, y_m: f64 },
-    Dispatched { rover: String, cache: Option<u8> },
-    CachePicked { cache: u8, rover: String },
-    CacheReturned { cache: u8, rover: String },
-    RoverDied { rover: String, cause: DeathCause },
-    RadioRejected { sender: String, reason: String },
-    FaultInjected { kind: String, target: String },
-    MissionEnded { outcome: Outcome, caches_returned: u32, caches_total: u32 },
+    MissionStarted {
+        seed: u64,
+        zone_m: f64,
+        caches: u32,
+        participants: Vec<String>,
+    },
+    CachePlaced {
+        cache: u8,
+        x_m: f64,
+        y_m: f64,
+        hint_x_m: f64,
+        hint_y_m: f64,
+        hint_radius_m: f64,
+    },
+    ActivityChanged {
+        activity: crate::messages::RoverActivity,
+    },
+    CacheSighted {
+        cache: u8,
+        x_m: f64,
+        y_m: f64,
+    },
+    BeaconDeployed {
+        cache: u8,
+        x_m: f64,
+        y_m: f64,
+    },
+    Dispatched {
+        rover: String,
+        cache: Option<u8>,
+    },
+    CachePicked {
+        cache: u8,
+        rover: String,
+    },
+    CacheReturned {
+        cache: u8,
+        rover: String,
+    },
+    RoverDied {
+        rover: String,
+        cause: DeathCause,
+    },
+    RadioRejected {
+        sender: String,
+        reason: String,
+    },
+    FaultInjected {
+        kind: String,
+        target: String,
+    },
+    /// A rover took over a teammate's task by impatience (ALLIANCE).
+    Takeover {
+        task: String,
+    },
+    MissionEnded {
+        outcome: Outcome,
+        caches_returned: u32,
+        caches_total: u32,
+    },
 }
 
 /// One line of `events.jsonl`:

@@ -13,6 +13,7 @@ use protocol::names::Role;
 use protocol::wire::{ArmAction, Brief, Command, DriveCommand, Tick};
 
 use crate::drive;
+use crate::impatience::{Impatience, ImpatienceParams, Inputs};
 
 const ARRIVE_M: f32 = 1.0;
 const HOME_M: f32 = 2.0;
@@ -52,7 +53,16 @@ pub struct Controller {
     radio: Transmitter,
     receiver: Reassembler,
     events: Vec<EventKind>,
+    /// Retrieval rovers: the motivation to take over the scout's search.
+    impatience: Impatience,
+    /// Someone else took the search over.
+    taken_by_other: bool,
+    /// This rover took the search over.
+    scouting: bool,
 }
+
+/// The one task a retrieval rover can take over: scouting the remaining sites.
+pub const SCOUT_TASK: u8 = 0;
 
 impl Controller {
     pub fn new(index: u8, role: Role) -> Self {
@@ -66,6 +76,9 @@ impl Controller {
             radio: Transmitter::default(),
             receiver: Reassembler::default(),
             events: Vec::new(),
+            impatience: Impatience::new(ImpatienceParams::default()),
+            taken_by_other: false,
+            scouting: role == Role::Scout,
         }
     }
 
@@ -87,8 +100,28 @@ impl Controller {
     }
 
     fn handle_radio(&mut self, tick: &Tick<'_>) {
+        let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
             let Some(message) = self.receiver.accept(frame) else { continue };
+            match message {
+                RadioMessage::Beacon { role: Role::Scout, .. } => self.impatience.progress(now_s),
+                RadioMessage::CacheFound { cache, .. } => {
+                    if let Some(r) = self.reported.get_mut(usize::from(cache)) {
+                        *r = true;
+                    }
+                }
+                RadioMessage::Takeover { task: SCOUT_TASK } if frame.sender != self.index => {
+                    // The lower index keeps a search both started on the same tick.
+                    if !self.scouting || frame.sender < self.index {
+                        self.taken_by_other = true;
+                        if self.scouting && self.role == Role::Retrieval {
+                            // Home, and then wait for orders (the Home task ends the scouting).
+                            self.task = Task::Home;
+                        }
+                    }
+                }
+                _ => {}
+            }
             if let RadioMessage::Dispatch { to, order } = message {
                 if to != self.index {
                     continue;
@@ -98,6 +131,7 @@ impl Controller {
                         self.task = Task::Fetch { cache, x_m, y_m };
                     }
                     DispatchOrder::GoHome if matches!(self.task, Task::Wait | Task::Search { .. }) => {
+                        self.scouting = false;
                         self.task = Task::Home;
                     }
                     _ => {}
@@ -111,7 +145,7 @@ impl Controller {
         let top = self.brief.as_ref().map_or(0.3, |b| b.top_speed_mps);
         let lander = s.lander;
         // A scout reports every cache its goal camera sees.
-        if self.role == Role::Scout {
+        if self.scouting {
             if let Some(goal) = s.goal {
                 let c = usize::from(goal.cache);
                 if c < self.reported.len() && !self.reported[c] {
@@ -171,13 +205,40 @@ impl Controller {
             }
             Task::Home => {
                 if drive::distance(s.pose, lander.x_m, lander.y_m) < HOME_M {
-                    self.task = Task::Done;
+                    // A retrieval rover home from a search it took over waits for orders again.
+                    self.task = if self.role == Role::Retrieval && self.scouting {
+                        self.scouting = false;
+                        Task::Wait
+                    } else {
+                        Task::Done
+                    };
                     (DriveCommand::default(), ArmAction::None)
                 } else {
                     (drive::toward(s.pose, lander.x_m, lander.y_m, top), ArmAction::None)
                 }
             }
             Task::Wait | Task::Done => (DriveCommand::default(), ArmAction::None),
+        }
+    }
+
+    /// ALLIANCE: a waiting retrieval rover that has not heard the scout for
+    /// too long takes over the search of the sites not yet reported.
+    fn consider_takeover(&mut self, tick: u64) {
+        if self.role != Role::Retrieval || self.scouting || self.brief.is_none() {
+            return;
+        }
+        let inputs = Inputs {
+            task_open: self.reported.iter().any(|r| !r),
+            busy: self.task != Task::Wait,
+            taken_by_other: self.taken_by_other,
+        };
+        let now_s = protocol::clock::tick_to_seconds(tick);
+        if self.impatience.step(now_s, protocol::clock::TICK_SECONDS, inputs) {
+            tracing::warn!(motivation = self.impatience.motivation(), "the scout is silent: taking over its search");
+            self.scouting = true;
+            self.events.push(EventKind::Takeover { task: "scout".to_owned() });
+            self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
+            self.task = self.next_search(0);
         }
     }
 
@@ -203,6 +264,7 @@ impl Participant for Controller {
             self.task = if self.role == Role::Scout { self.next_search(0) } else { Task::Wait };
         }
         self.handle_radio(tick);
+        self.consider_takeover(tick.tick);
         let (drive, arm) = self.decide(tick);
         let activity = self.activity();
         let period = self.brief.as_ref().map_or(100, |b| u64::from(b.beacon_period_ticks));

@@ -4,6 +4,7 @@
 
 pub mod controller;
 pub mod drive;
+pub mod impatience;
 
 pub use controller::{Controller, Noop};
 
