@@ -62,6 +62,70 @@ pub struct TerrainSection {
     pub height_scale_m: f64,
     /// Height of DEM count 0, metres.
     pub height_offset_m: f64,
+    /// Craters of at least 2 m across per km² (cumulative N(>D) ∝ D⁻², up to 100 m; over a DEM only
+    /// those too small for it to resolve).
+    pub craters_per_km2: f64,
+    /// Extra large craters, diameters in metres, at seeded sites (crater walls like the paper's Fig. 9 zone).
+    pub large_crater_diameters_m: Vec<f64>,
+    /// Fault scarps a few metres high crossing the generated zone.
+    pub scarps: u32,
+    /// Crevasses (narrow trenches a few metres deep) in the generated zone.
+    pub crevasses: u32,
+    /// Regional tilt of the generated zone, degrees.
+    pub regional_slope_deg: f64,
+    /// Fraction of the zone covered by rocky patches (denser rocks; rovers slip 5 % and crawl there).
+    pub rocky_fraction: f64,
+    /// Elevation change carried by a staircase of steep terrace scarps, metres (0: none; the paper
+    /// zone: about 500).
+    pub relief_m: f64,
+    /// Number of terrace scarps sharing `relief_m`.
+    pub relief_scarps: u32,
+    /// Mean slope of a terrace scarp's face, degrees.
+    pub relief_slope_deg: f64,
+}
+
+impl TerrainSection {
+    /// Checks the ranges serde cannot; on failure returns the field (`terrain.…`) and what is wrong.
+    /// Comparisons are written negated on purpose, so that NaN fails them.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let range = |field: &'static str, value: f64, lo: f64, hi: f64, hint: &str| {
+            if (lo..=hi).contains(&value) {
+                Ok(())
+            } else {
+                Err((field, format!("must be in [{lo}, {hi}]{hint}, found {value}")))
+            }
+        };
+        range("terrain.size_m", self.size_m, 20.0, 10_000.0, " m")?;
+        range("terrain.rock_k", self.rock_k, 0.0, 0.5, " (Pathfinder 0.19, Viking 1 0.07)")?;
+        if !(self.cell_size_m > 0.0 && self.cell_size_m.is_finite()) {
+            return Err(("terrain.cell_size_m", format!("must be > 0, found {}", self.cell_size_m)));
+        }
+        if !(self.height_scale_m > 0.0 && self.height_scale_m.is_finite()) {
+            return Err(("terrain.height_scale_m", format!("must be > 0, found {}", self.height_scale_m)));
+        }
+        if !self.height_offset_m.is_finite() {
+            return Err(("terrain.height_offset_m", format!("must be finite, found {}", self.height_offset_m)));
+        }
+        range("terrain.craters_per_km2", self.craters_per_km2, 0.0, 5000.0, " (default 200)")?;
+        for &d in &self.large_crater_diameters_m {
+            range("terrain.large_crater_diameters_m", d, 2.0, self.size_m, " m (at most the zone's side)")?;
+        }
+        for (field, count) in [("terrain.scarps", self.scarps), ("terrain.crevasses", self.crevasses)] {
+            if count > 50 {
+                return Err((field, format!("must be at most 50, found {count}")));
+            }
+        }
+        range("terrain.regional_slope_deg", self.regional_slope_deg, 0.0, 30.0, " degrees")?;
+        range("terrain.rocky_fraction", self.rocky_fraction, 0.0, 0.9, "")?;
+        range("terrain.relief_m", self.relief_m, 0.0, 5000.0, " m")?;
+        if self.relief_m > 0.0 && !(1..=20).contains(&self.relief_scarps) {
+            let found = self.relief_scarps;
+            return Err(("terrain.relief_scarps", format!("must be 1..=20 when relief_m > 0, found {found}")));
+        }
+        range("terrain.relief_slope_deg", self.relief_slope_deg, 5.0, 85.0, " degrees")?;
+        Ok(())
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,8 +133,6 @@ pub struct TerrainSection {
 pub struct RadioSection {
     /// Bits per second of simulated time each modem may put on the air.
     pub bit_rate_bps: u64,
-    /// Seconds of airtime a modem may have queued before the world drops new frames.
-    pub max_backlog_s: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -110,13 +172,30 @@ impl Default for FleetSection {
 
 impl Default for TerrainSection {
     fn default() -> Self {
-        Self { seed: 1, size_m: 1000.0, rock_k: 0.19, dem: None, cell_size_m: 1.0, height_scale_m: 0.01, height_offset_m: 0.0 }
+        Self {
+            seed: 1,
+            size_m: 1000.0,
+            rock_k: 0.19,
+            dem: None,
+            cell_size_m: 1.0,
+            height_scale_m: 0.01,
+            height_offset_m: 0.0,
+            craters_per_km2: 200.0,
+            large_crater_diameters_m: Vec::new(),
+            scarps: 2,
+            crevasses: 2,
+            regional_slope_deg: 0.5,
+            rocky_fraction: 0.15,
+            relief_m: 0.0,
+            relief_scarps: 3,
+            relief_slope_deg: 55.0,
+        }
     }
 }
 
 impl Default for RadioSection {
     fn default() -> Self {
-        Self { bit_rate_bps: 1_000_000, max_backlog_s: 2.0 }
+        Self { bit_rate_bps: 1_000_000 }
     }
 }
 
@@ -136,17 +215,25 @@ impl Default for SupervisionSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SiteSection {
-    /// Planetocentric latitude, degrees north.
+    /// Planetocentric latitude, degrees north (the sun model converts it to
+    /// the planetographic latitude Mars24 works in).
     pub latitude_deg: f64,
     /// Longitude, degrees east (the Pathfinder site is 33.22° W = −33.22).
     pub longitude_deg: f64,
     /// UTC time of tick 0, RFC 3339 (default: Pathfinder's landing).
     pub start_utc: String,
+    /// Visible dust optical depth τ of the atmosphere (Pathfinder saw about 0.5).
+    pub dust_optical_depth: f64,
 }
 
 impl Default for SiteSection {
     fn default() -> Self {
-        Self { latitude_deg: 19.13, longitude_deg: -33.22, start_utc: "1997-07-04T16:56:55Z".to_owned() }
+        Self {
+            latitude_deg: 19.13,
+            longitude_deg: -33.22,
+            start_utc: "1997-07-04T16:56:55Z".to_owned(),
+            dust_optical_depth: 0.5,
+        }
     }
 }
 
@@ -164,11 +251,23 @@ pub struct PowerSection {
     pub panel_efficiency: f64,
     /// Sols until the battery can no longer hold charge (the paper: one week).
     pub battery_lifetime_sol: f64,
+    /// Electrical power while awake and standing still (computer, cameras, radio), W.
+    pub idle_power_w: f64,
+    /// Electrical power during the forced sleep at night, W.
+    pub sleep_power_w: f64,
 }
 
 impl Default for PowerSection {
     fn default() -> Self {
-        Self { drive_power_w: 35.0, full_speed_hours: 6.0, panel_area_m2: 0.25, panel_efficiency: 0.18, battery_lifetime_sol: 7.0 }
+        Self {
+            drive_power_w: 35.0,
+            full_speed_hours: 6.0,
+            panel_area_m2: 0.25,
+            panel_efficiency: 0.18,
+            battery_lifetime_sol: 7.0,
+            idle_power_w: 10.0,
+            sleep_power_w: 1.0,
+        }
     }
 }
 
@@ -236,8 +335,8 @@ impl MissionConfig {
         if self.mission.caches == 0 || self.mission.caches > 64 {
             return Err(bad("mission.caches", format!("must be 1..=64, found {}", self.mission.caches)));
         }
-        if !(self.terrain.size_m >= 20.0 && self.terrain.size_m <= 10_000.0) {
-            return Err(bad("terrain.size_m", format!("must be 20..=10000 m, found {}", self.terrain.size_m)));
+        if let Err((field, message)) = self.terrain.check() {
+            return Err(bad(field, message));
         }
         if !(self.mission.cache_min_distance_m >= 0.0
             && self.mission.cache_min_distance_m < self.mission.cache_max_distance_m
@@ -268,20 +367,47 @@ impl MissionConfig {
         if !(self.rover.beacon_period_s > 0.0) {
             return Err(bad("rover.beacon_period_s", "must be > 0".into()));
         }
-        if !(self.terrain.rock_k >= 0.0 && self.terrain.rock_k <= 0.5) {
-            return Err(bad("terrain.rock_k", format!("must be in [0, 0.5] (Pathfinder 0.19, Viking 1 0.07), found {}", self.terrain.rock_k)));
-        }
-        if !(self.terrain.cell_size_m > 0.0) {
-            return Err(bad("terrain.cell_size_m", format!("must be > 0, found {}", self.terrain.cell_size_m)));
-        }
-        if !(self.terrain.height_scale_m > 0.0) {
-            return Err(bad("terrain.height_scale_m", format!("must be > 0, found {}", self.terrain.height_scale_m)));
-        }
         if !(self.site.latitude_deg.abs() <= 90.0) {
             return Err(bad("site.latitude_deg", format!("must be within ±90, found {}", self.site.latitude_deg)));
         }
-        if !(self.power.drive_power_w > 0.0 && self.power.full_speed_hours > 0.0 && self.power.battery_lifetime_sol > 0.0) {
+        if !(self.site.longitude_deg.abs() <= 360.0) {
+            return Err(bad(
+                "site.longitude_deg",
+                format!("must be within ±360 (degrees east), found {}", self.site.longitude_deg),
+            ));
+        }
+        if !(self.site.dust_optical_depth >= 0.0 && self.site.dust_optical_depth <= 10.0) {
+            return Err(bad(
+                "site.dust_optical_depth",
+                format!("must be in [0, 10] (Pathfinder about 0.5), found {}", self.site.dust_optical_depth),
+            ));
+        }
+        if !(self.power.drive_power_w > 0.0
+            && self.power.full_speed_hours > 0.0
+            && self.power.battery_lifetime_sol > 0.0)
+        {
             return Err(bad("power", "drive_power_w, full_speed_hours and battery_lifetime_sol must be > 0".into()));
+        }
+        if !(self.power.panel_area_m2 >= 0.0
+            && self.power.panel_efficiency >= 0.0
+            && self.power.panel_efficiency <= 1.0)
+        {
+            return Err(bad(
+                "power.panel_efficiency",
+                "panel_area_m2 must be >= 0 and panel_efficiency in [0, 1]".into(),
+            ));
+        }
+        if !(self.power.sleep_power_w >= 0.0
+            && self.power.sleep_power_w <= self.power.idle_power_w
+            && self.power.idle_power_w <= self.power.drive_power_w)
+        {
+            return Err(bad(
+                "power.idle_power_w",
+                format!(
+                    "must satisfy 0 <= sleep_power_w ({}) <= idle_power_w ({}) <= drive_power_w ({})",
+                    self.power.sleep_power_w, self.power.idle_power_w, self.power.drive_power_w
+                ),
+            ));
         }
         if !(self.supervision.hang_timeout_s > 0.0) {
             return Err(bad("supervision.hang_timeout_s", "must be > 0".into()));
