@@ -181,7 +181,7 @@ fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
         bench_ticks: Some(ticks),
         faults: Vec::new(),
     };
-    let world = World::new(&config, participants.clone(), options);
+    let world = World::new(&config, participants.clone(), options)?;
     let brains: Vec<(u8, String, Box<dyn Participant + Send>)> = participants
         .iter()
         .enumerate()

@@ -90,7 +90,7 @@ pub fn run_in_process(
         config,
         participants.clone(),
         WorldOptions { seed, faults: faults.to_vec(), ..WorldOptions::default() },
-    );
+    )?;
     let shell = ShellOptions {
         pace,
         hang_timeout: Duration::from_secs_f64(config.supervision.hang_timeout_s),

@@ -79,6 +79,8 @@ impl DeathCause {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
+    Sunrise,
+    Sunset,
     MissionStarted {
         seed: u64,
         zone_m: f64,
@@ -188,7 +190,12 @@ impl<'de> Deserialize<'de> for MissionEvent {
         let source = take("source")?.as_str().map(str::to_owned).ok_or_else(|| D::Error::custom("source"))?;
         let seq = take("seq")?.as_u64().ok_or_else(|| D::Error::custom("seq"))? as u32;
         let name = take("event")?;
-        let kind_value = serde_json::json!({ name.as_str().unwrap_or_default(): serde_json::Value::Object(m) });
+        let name = name.as_str().unwrap_or_default().to_owned();
+        let kind_value = if m.is_empty() {
+            serde_json::Value::String(name)
+        } else {
+            serde_json::json!({ name: serde_json::Value::Object(m) })
+        };
         let kind = serde_json::from_value(kind_value).map_err(D::Error::custom)?;
         Ok(Self { tick, t_s, source, seq, kind })
     }

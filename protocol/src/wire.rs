@@ -100,6 +100,8 @@ pub struct SensorFrame {
     pub speed_mps: f32,
     /// State of charge 0–1.
     pub battery: f32,
+    /// Electronics-box temperature, °C.
+    pub internal_temp_c: f32,
     pub carrying: Option<u8>,
     pub goal: Option<GoalSighting>,
     pub daylight: bool,

@@ -6,6 +6,7 @@ pub mod body;
 pub mod sensors;
 pub mod sol;
 pub mod terrain;
+pub mod vitals;
 pub mod ether;
 pub mod map;
 pub mod mirror;

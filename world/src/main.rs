@@ -91,7 +91,7 @@ fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyho
         bench_ticks: args.bench_ticks,
         faults: args.faults.clone(),
     };
-    let mut world = World::new(config, participants, options);
+    let mut world = World::new(config, participants, options)?;
     let mut mirror = ZenohMirror::new(&session, &names, &senders).map_err(|e| anyhow::anyhow!("{e}"))?;
     let events_path = run_dir.join("events.jsonl");
     let mut events = std::io::BufWriter::new(

@@ -18,6 +18,8 @@ use protocol::wire::{
 
 use crate::body::Body;
 use crate::ether::Ether;
+use crate::sol::{AirTemperature, SolError, Sun, SunState};
+use crate::vitals::Vitals;
 use crate::zone::{CacheState, Zone};
 
 /// How close a rover must be to pick a cache up, or to the lander to drop it home.
@@ -52,6 +54,13 @@ struct Staged {
 }
 
 pub struct World {
+    sun: Sun,
+    air: AirTemperature,
+    /// The sun at the current tick.
+    sun_now: SunState,
+    daylight: bool,
+    /// Energy and warmth of each rover; `None` for the lander's station.
+    vitals: Vec<Option<Vitals>>,
     config: MissionConfig,
     options: WorldOptions,
     participants: Vec<ParticipantSpec>,
@@ -76,7 +85,15 @@ pub struct World {
 }
 
 impl World {
-    pub fn new(config: &MissionConfig, participants: Vec<ParticipantSpec>, options: WorldOptions) -> Self {
+    pub fn new(
+        config: &MissionConfig,
+        participants: Vec<ParticipantSpec>,
+        options: WorldOptions,
+    ) -> Result<Self, SolError> {
+        let sun = Sun::new(&config.site)?;
+        let air = crate::vitals::air();
+        let sun_now = sun.at(0.0);
+        let air_c = air.celsius(&sun_now);
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
         let zone = Zone::generate(config, &mut rng);
         let bodies = participants
@@ -108,7 +125,14 @@ impl World {
             beacon_period_ticks: (config.rover.beacon_period_s / TICK_SECONDS).round().max(1.0) as u32,
         };
         let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
+        let vitals =
+            participants.iter().map(|p| (p.role != Role::Lander).then(|| Vitals::new(config, air_c))).collect();
         let mut world = Self {
+            daylight: sun_now.elevation_rad > 0.0,
+            sun,
+            air,
+            sun_now,
+            vitals,
             ether: Ether::new(n, config.radio.bit_rate_bps, options.mirror),
             config: config.clone(),
             bench_payload: vec![0x5a; options.bench_payload_bytes],
@@ -150,7 +174,7 @@ impl World {
             });
         }
         world.ether.begin_tick(0);
-        world
+        Ok(world)
     }
 
     pub fn tick(&self) -> u64 {
@@ -175,7 +199,7 @@ impl World {
     pub fn tick_for(&self, p: u8) -> Tick<'_> {
         let i = usize::from(p);
         let sensors = match &self.bodies[i] {
-            Some(body) => self.sense(body),
+            Some(body) => self.sense(body, self.vitals[i].as_ref()),
             None => SensorFrame {
                 pose: self.brief.lander,
                 lander: self.brief.lander,
@@ -201,7 +225,7 @@ impl World {
         }
     }
 
-    fn sense(&self, body: &Body) -> SensorFrame {
+    fn sense(&self, body: &Body, vitals: Option<&Vitals>) -> SensorFrame {
         let range = self.config.rover.goal_camera_range_m;
         let goal = self
             .zone
@@ -221,10 +245,11 @@ impl World {
             pose: Pose { x_m: body.x_m as f32, y_m: body.y_m as f32, heading_rad: body.heading_rad as f32 },
             lander: self.brief.lander,
             speed_mps: body.speed_mps as f32,
-            battery: 1.0,
+            battery: vitals.map_or(0.0, |v| v.state_of_charge() as f32),
+            internal_temp_c: vitals.map_or(0.0, |v| v.internal_temp_c() as f32),
             carrying: body.carrying,
             goal,
-            daylight: true,
+            daylight: self.daylight,
         }
     }
 
@@ -318,10 +343,20 @@ impl World {
         let top = self.config.rover.top_speed_mps;
         for i in 0..self.participants.len() {
             let staged = self.staged[i];
-            let Some(body) = self.bodies[i].as_mut() else {
+            let (Some(body), Some(vitals)) = (self.bodies[i].as_mut(), self.vitals[i].as_mut()) else {
                 continue;
             };
-            body.drive(self.tick, staged.drive, top, dt, self.zone.size_m);
+            // Forced sleep at night, and no motion without charge.
+            let asleep = !self.daylight;
+            let drive = if asleep || !vitals.has_charge() { DriveCommand::default() } else { staged.drive };
+            body.drive(self.tick, drive, top, dt, self.zone.size_m);
+            let air_c = self.air.celsius(&self.sun_now);
+            let step = vitals.step(dt, &self.sun_now, air_c, asleep, body.speed_mps);
+            if step.dead && body.alive() {
+                self.mark_gone(i as u8, DeathCause::Battery);
+                continue;
+            }
+            let Some(body) = self.bodies[i].as_mut() else { continue };
             if let Some(c) = body.carrying {
                 let cache = &mut self.zone.caches[usize::from(c)];
                 cache.x_m = body.x_m;
@@ -349,6 +384,12 @@ impl World {
         }
         self.tick += 1;
         self.ether.begin_tick(self.tick);
+        self.sun_now = self.sun.at(tick_to_seconds(self.tick));
+        let daylight = self.sun_now.elevation_rad > 0.0;
+        if daylight != self.daylight {
+            self.daylight = daylight;
+            self.world_event(if daylight { EventKind::Sunrise } else { EventKind::Sunset });
+        }
     }
 
     /// Frames put on the air this tick, for the mirror.
