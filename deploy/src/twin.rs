@@ -115,6 +115,8 @@ pub fn run_in_process(
     let record = record_rx.try_iter().last().unwrap_or_default();
     let map = std::fs::File::create(run_dir.join("map.png"))?;
     world::map::write_map_png(&world, 768, std::io::BufWriter::new(map))?;
+    let bandwidth = std::fs::File::create(run_dir.join("bandwidth.png"))?;
+    world::bandwidth::write_bandwidth_png(&world, config.radio.bit_rate_bps, std::io::BufWriter::new(bandwidth))?;
     let pid = std::process::id() as i32;
     let processes = vec![ProcessEntry {
         role: "bismarc".into(),

@@ -132,6 +132,11 @@ impl Ether {
         &self.sent
     }
 
+    /// Bits per class on the air, per span of `SERIES_TICKS` ticks.
+    pub fn series(&self, sender: u8) -> &[[u32; 4]] {
+        self.modems[usize::from(sender)].series()
+    }
+
     pub fn report(&self, sender: u8) -> LinkReport {
         self.modems[usize::from(sender)].report()
     }

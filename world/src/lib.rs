@@ -2,6 +2,7 @@
 //! bodies, their sensors and the radio ether. A rover knows the world only
 //! through the [`Tick`](protocol::wire::Tick)s it is handed.
 
+pub mod bandwidth;
 pub mod body;
 pub mod sensors;
 pub mod sol;
@@ -10,6 +11,7 @@ pub mod vitals;
 pub mod ether;
 pub mod map;
 pub mod mirror;
+pub mod plot;
 pub mod shell;
 pub mod world;
 pub mod zone;

@@ -120,6 +120,8 @@ fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyho
     if args.bench_ticks.is_none() {
         let file = std::fs::File::create(run_dir.join("map.png"))?;
         world::map::write_map_png(&world, 768, std::io::BufWriter::new(file))?;
+        let file = std::fs::File::create(run_dir.join("bandwidth.png"))?;
+        world::bandwidth::write_bandwidth_png(&world, config.radio.bit_rate_bps, std::io::BufWriter::new(file))?;
     }
     tracing::info!(
         ticks = stats.ticks,

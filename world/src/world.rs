@@ -531,6 +531,11 @@ impl World {
         &self.zone
     }
 
+    /// Bits per class on the air, per span of `protocol::link::SERIES_TICKS` ticks.
+    pub fn bandwidth_series(&self, p: u8) -> &[[u32; 4]] {
+        self.ether.series(p)
+    }
+
     pub fn hint_radius_m(&self) -> f64 {
         self.config.mission.cache_hint_radius_m
     }

@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-pub use modem::{Completed, Modem, Offered, QueueLimits};
+pub use modem::{Completed, Modem, Offered, QueueLimits, SERIES_TICKS};
 pub use reassembly::Reassembler;
 pub use transmitter::Transmitter;
 

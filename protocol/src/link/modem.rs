@@ -85,7 +85,12 @@ pub struct Modem {
     ticks: u64,
     counts: [LinkCounts; 4],
     refused: u64,
+    /// Bits on the air per class in each span of [`SERIES_TICKS`] ticks, for plots.
+    series: Vec<[u32; 4]>,
 }
+
+/// Ticks per point of a modem's bandwidth series (10 s).
+pub const SERIES_TICKS: u64 = 100;
 
 impl Modem {
     pub fn new(bit_rate_bps: u64, limits: QueueLimits) -> Self {
@@ -104,6 +109,7 @@ impl Modem {
             ticks: 0,
             counts: [LinkCounts::default(); 4],
             refused: 0,
+            series: Vec::new(),
         }
     }
 
@@ -181,6 +187,11 @@ impl Modem {
             }
             let Some(air) = self.on_air.as_mut() else { break };
             let chunk = air.bits_left.min(budget);
+            let bucket = (tick / SERIES_TICKS) as usize;
+            if self.series.len() <= bucket {
+                self.series.resize(bucket + 1, [0; 4]);
+            }
+            self.series[bucket][air.frame.class as usize] += chunk as u32;
             air.bits_left -= chunk;
             budget -= chunk;
             sent += chunk;
@@ -213,6 +224,11 @@ impl Modem {
             self.window_bits -= self.window.pop_front().unwrap_or(0);
         }
         self.peak_bits_per_s = self.peak_bits_per_s.max(self.window_bits);
+    }
+
+    /// Bits on the air per class, one entry per [`SERIES_TICKS`] ticks.
+    pub fn series(&self) -> &[[u32; 4]] {
+        &self.series
     }
 
     /// The mission's figures so far.
