@@ -65,7 +65,8 @@ pub struct TerrainSection {
     /// Craters of at least 2 m across per km² (cumulative N(>D) ∝ D⁻², up to 100 m; over a DEM only
     /// those too small for it to resolve).
     pub craters_per_km2: f64,
-    /// Extra large craters, diameters in metres, at seeded sites (crater walls like the paper's Fig. 9 zone).
+    /// Extra large craters of a generated zone, diameters in metres, at seeded sites (crater walls like
+    /// the paper's Fig. 9 zone).
     pub large_crater_diameters_m: Vec<f64>,
     /// Fault scarps a few metres high crossing the generated zone.
     pub scarps: u32,

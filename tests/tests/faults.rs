@@ -23,11 +23,21 @@ fn a_killed_scout_dies_at_the_same_tick_in_both_layouts() {
         .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("JSON"))
         .find(|e| e["event"] == "rover_died")
         .expect("the lander records the death");
-    assert_eq!((died["rover"].as_str(), died["cause"].as_str(), died["tick"].as_u64()), (Some("scout"), Some("killed"), Some(900)));
+    assert_eq!(
+        (died["rover"].as_str(), died["cause"].as_str(), died["tick"].as_u64()),
+        (Some("scout"), Some("killed"), Some(900))
+    );
     let report = read_json(&s.path("mp").join("report.json"));
-    let scout = report["processes"].as_array().expect("processes").iter().find(|p| p["name"] == "scout").expect("scout").clone();
+    let scout = report["processes"]
+        .as_array()
+        .expect("processes")
+        .iter()
+        .find(|p| p["name"] == "scout")
+        .expect("scout")
+        .clone();
     assert_eq!(scout["exit"], serde_json::json!({"signal": 9}), "a real SIGKILL");
-    let fate = report["rovers"].as_array().expect("rovers").iter().find(|r| r["name"] == "scout").expect("scout").clone();
+    let fate =
+        report["rovers"].as_array().expect("rovers").iter().find(|r| r["name"] == "scout").expect("scout").clone();
     assert_eq!((fate["fate"].as_str(), fate["cause"].as_str()), (Some("dead"), Some("killed")));
     assert!((fate["died_at_s"].as_f64().unwrap_or(0.0) - 90.0).abs() < 1e-9);
 }

@@ -66,9 +66,9 @@ pub fn write_bandwidth_png(world: &World, bit_rate_bps: u64, out: impl Write) ->
             let b0 = x * total_buckets / plot_w;
             let b1 = ((x + 1) * total_buckets / plot_w).max(b0 + 1);
             let mut sums = [0f64; 4];
-            for b in b0..b1.min(series.len()) {
-                for (k, s) in sums.iter_mut().enumerate() {
-                    *s += f64::from(series[b][k]);
+            for bucket in series.iter().take(b1).skip(b0) {
+                for (s, v) in sums.iter_mut().zip(bucket) {
+                    *s += f64::from(*v);
                 }
             }
             let n = (b1 - b0) as f64 * seconds_per_bucket;

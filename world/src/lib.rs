@@ -4,15 +4,15 @@
 
 pub mod bandwidth;
 pub mod body;
-pub mod sensors;
-pub mod sol;
-pub mod terrain;
-pub mod vitals;
 pub mod ether;
 pub mod map;
 pub mod mirror;
 pub mod plot;
+pub mod sensors;
 pub mod shell;
+pub mod sol;
+pub mod terrain;
+pub mod vitals;
 pub mod world;
 pub mod zone;
 
