@@ -144,6 +144,8 @@ pub struct RoverSection {
     pub goal_camera_range_m: f64,
     /// Seconds of simulated time between beacons.
     pub beacon_period_s: f64,
+    /// Slope past which a rover tips over and is lost, degrees.
+    pub tip_over_slope_deg: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -202,7 +204,7 @@ impl Default for RadioSection {
 
 impl Default for RoverSection {
     fn default() -> Self {
-        Self { top_speed_mps: 0.30, goal_camera_range_m: 10.0, beacon_period_s: 10.0 }
+        Self { top_speed_mps: 0.30, goal_camera_range_m: 10.0, beacon_period_s: 10.0, tip_over_slope_deg: 35.0 }
     }
 }
 

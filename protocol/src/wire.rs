@@ -104,6 +104,8 @@ pub struct SensorFrame {
     pub internal_temp_c: f32,
     pub carrying: Option<u8>,
     pub goal: Option<GoalSighting>,
+    /// The bumper: the last move ran into a rock too tall to drive over.
+    pub blocked: bool,
     pub daylight: bool,
 }
 

@@ -59,7 +59,14 @@ pub struct Controller {
     taken_by_other: bool,
     /// This rover took the search over.
     scouting: bool,
+    /// Bumper reflex: back up, turn, go round (ticks left in each phase).
+    avoid: Option<(u32, u32, u32)>,
+    /// Which way the next avoidance turns (alternates, so no rock traps it).
+    avoid_right: bool,
 }
+
+/// Bumper reflex, in ticks: back up 2 s, turn 3 s, drive on 6 s.
+const AVOID: (u32, u32, u32) = (20, 30, 60);
 
 /// The one task a retrieval rover can take over: scouting the remaining sites.
 pub const SCOUT_TASK: u8 = 0;
@@ -79,6 +86,8 @@ impl Controller {
             impatience: Impatience::new(ImpatienceParams::default()),
             taken_by_other: false,
             scouting: role == Role::Scout,
+            avoid: None,
+            avoid_right: index.is_multiple_of(2),
         }
     }
 
@@ -140,8 +149,40 @@ impl Controller {
         }
     }
 
+    /// The bumper reflex (PLACEHOLDER until the brain's Avoid Obstacle behaviour).
+    fn avoid(&mut self, blocked: bool) -> Option<DriveCommand> {
+        if blocked && self.avoid.is_none() {
+            self.avoid = Some(AVOID);
+            self.avoid_right = !self.avoid_right;
+        }
+        let (back, turn, on) = self.avoid.as_mut()?;
+        let sign = if self.avoid_right { 1.0 } else { -1.0 };
+        let cmd = if *back > 0 {
+            *back -= 1;
+            DriveCommand { speed_mps: -0.05, turn_rate_radps: 0.0 }
+        } else if *turn > 0 {
+            *turn -= 1;
+            DriveCommand { speed_mps: 0.0, turn_rate_radps: 0.5 * sign }
+        } else if *on > 0 {
+            *on -= 1;
+            DriveCommand { speed_mps: 0.2, turn_rate_radps: 0.0 }
+        } else {
+            self.avoid = None;
+            return None;
+        };
+        if blocked && *back == 0 && *turn == 0 {
+            // Blocked again while going round: start over the other way.
+            self.avoid = Some(AVOID);
+            self.avoid_right = !self.avoid_right;
+        }
+        Some(cmd)
+    }
+
     fn decide(&mut self, tick: &Tick<'_>) -> (DriveCommand, ArmAction) {
         let s = tick.sensors;
+        if let Some(cmd) = self.avoid(s.blocked) {
+            return (cmd, ArmAction::None);
+        }
         let top = self.brief.as_ref().map_or(0.3, |b| b.top_speed_mps);
         let lander = s.lander;
         // A scout reports every cache its goal camera sees.

@@ -1,16 +1,33 @@
-//! A rover's body in the world: pose, motion, what it carries, its fate.
-//!
-//! PLACEHOLDER: replaced by "World: a Mars terrain and sensors faithful to the
-//! literature" (unicycle on the heightfield, slip, falls). Until then a rover
-//! moves as a unicycle on flat ground at the speed it asks for, capped.
+//! A rover's body in the world: unicycle kinematics on the terrain, slip on
+//! rocks, rocks driven over or blocking, tip-over and falls (DESIGN §4).
 
 use protocol::event::DeathCause;
 use protocol::wire::DriveCommand;
 
+use crate::terrain::{Rock, Terrain};
+
 /// Largest turn rate a rover can do, rad/s.
 const MAX_TURN_RATE_RADPS: f64 = 0.6;
-/// Simulated seconds between two points of the recorded path.
+/// Ticks between two points of the recorded path.
 const PATH_SAMPLE_TICKS: u64 = 50;
+/// Half the rover's track width and length: what it can touch.
+const HALF_SIZE_M: f64 = 0.3;
+/// Rocks smaller than this are driven over (SRR-like 200 mm ground clearance).
+pub const GROUND_CLEARANCE_M: f64 = 0.20;
+/// Traction lost on rocks and rocky terrain (the paper's 5 %).
+const ROCKY_SLIP: f64 = 0.05;
+/// A drop steeper than this between two wheel positions is a fall.
+const FALL_SLOPE: f64 = 1.5;
+/// And a drop of at least this many metres per metre driven (guards flat noise).
+const FALL_DROP_M: f64 = 0.3;
+
+/// How the terrain treats rovers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mobility {
+    pub top_speed_mps: f64,
+    /// Slope past which a rover tips over, radians.
+    pub tip_over_rad: f64,
+}
 
 #[derive(Debug, Clone)]
 pub struct Body {
@@ -18,12 +35,20 @@ pub struct Body {
     pub y_m: f64,
     /// Clockwise from north.
     pub heading_rad: f64,
+    /// Ground speed actually made good.
     pub speed_mps: f64,
+    /// Fraction of the wheel travel lost this tick.
+    pub slip: f64,
     pub carrying: Option<u8>,
     pub death: Option<(u64, DeathCause)>,
     pub distance_m: f64,
+    /// Structural stress from rocks driven over: sum of their heights, metres.
+    pub damage: f64,
+    /// Ticks in a row the rover wanted to move and a rock stopped it.
+    pub blocked_ticks: u64,
     /// Sampled positions, for map.png and the report.
     pub path: Vec<(f32, f32)>,
+    rocks: Vec<Rock>,
 }
 
 impl Body {
@@ -33,10 +58,14 @@ impl Body {
             y_m,
             heading_rad,
             speed_mps: 0.0,
+            slip: 0.0,
             carrying: None,
             death: None,
             distance_m: 0.0,
+            damage: 0.0,
+            blocked_ticks: 0,
             path: vec![(x_m as f32, y_m as f32)],
+            rocks: Vec::with_capacity(16),
         }
     }
 
@@ -44,24 +73,90 @@ impl Body {
         self.death.is_none()
     }
 
-    /// Moves for one tick of `dt_s` seconds, kept inside the zone.
-    pub fn drive(&mut self, tick: u64, drive: DriveCommand, top_speed_mps: f64, dt_s: f64, size_m: f64) {
+    /// Moves for one tick; returns the cause if this move killed the rover.
+    pub fn drive(
+        &mut self,
+        tick: u64,
+        drive: DriveCommand,
+        terrain: &Terrain,
+        mobility: Mobility,
+        dt_s: f64,
+    ) -> Option<DeathCause> {
         if !self.alive() {
             self.speed_mps = 0.0;
-            return;
+            return None;
         }
-        let speed = f64::from(drive.speed_mps).clamp(-top_speed_mps, top_speed_mps);
+        let top = mobility.top_speed_mps;
+        let speed = f64::from(drive.speed_mps).clamp(-top, top);
         let turn = f64::from(drive.turn_rate_radps).clamp(-MAX_TURN_RATE_RADPS, MAX_TURN_RATE_RADPS);
         self.heading_rad = (self.heading_rad + turn * dt_s).rem_euclid(std::f64::consts::TAU);
         let (sin, cos) = self.heading_rad.sin_cos();
-        let nx = (self.x_m + speed * dt_s * sin).clamp(0.0, size_m);
-        let ny = (self.y_m + speed * dt_s * cos).clamp(0.0, size_m);
-        self.distance_m += (nx - self.x_m).hypot(ny - self.y_m);
+        self.slip = if terrain.rocky(self.x_m, self.y_m) { ROCKY_SLIP } else { 0.0 };
+        let step = speed * dt_s * (1.0 - self.slip);
+        let size = terrain.size_m();
+        let nx = (self.x_m + step * sin).clamp(0.0, size);
+        let ny = (self.y_m + step * cos).clamp(0.0, size);
+        if step != 0.0 {
+            match self.rock_ahead(terrain, nx, ny) {
+                RockAhead::Blocks => {
+                    self.speed_mps = 0.0;
+                    self.blocked_ticks += 1;
+                    return None;
+                }
+                RockAhead::DrivenOver(h) => {
+                    self.damage += h;
+                    self.slip = ROCKY_SLIP;
+                }
+                RockAhead::Clear => {}
+            }
+        }
+        self.blocked_ticks = 0;
+        let (h0, h1) = (terrain.ground_height_m(self.x_m, self.y_m), terrain.ground_height_m(nx, ny));
+        let moved = (nx - self.x_m).hypot(ny - self.y_m);
+        self.distance_m += moved;
         self.x_m = nx;
         self.y_m = ny;
-        self.speed_mps = speed;
-        if tick.is_multiple_of(PATH_SAMPLE_TICKS) && speed != 0.0 {
+        self.speed_mps = moved / dt_s;
+        if tick.is_multiple_of(PATH_SAMPLE_TICKS) && moved > 0.0 {
             self.path.push((nx as f32, ny as f32));
+        }
+        // Going down something steeper than FALL_SLOPE is a fall, not a drive.
+        if moved > 0.0 && (h0 - h1) / moved > FALL_SLOPE && h0 - h1 > FALL_DROP_M * moved {
+            return Some(DeathCause::Fell);
+        }
+        if terrain.slope_rad(nx, ny) > mobility.tip_over_rad {
+            return Some(DeathCause::Tipped);
+        }
+        None
+    }
+
+    fn rock_ahead(&mut self, terrain: &Terrain, nx: f64, ny: f64) -> RockAhead {
+        self.rocks.clear();
+        terrain.rocks_in(
+            nx - HALF_SIZE_M - 1.5,
+            ny - HALF_SIZE_M - 1.5,
+            nx + HALF_SIZE_M + 1.5,
+            ny + HALF_SIZE_M + 1.5,
+            &mut self.rocks,
+        );
+        let mut over: f64 = 0.0;
+        for r in &self.rocks {
+            let reach = HALF_SIZE_M + r.diameter_m / 2.0;
+            let now = (r.x_m - self.x_m).hypot(r.y_m - self.y_m);
+            let next = (r.x_m - nx).hypot(r.y_m - ny);
+            // Only rocks the move runs into count, not ones it leaves behind.
+            if next > reach || next >= now {
+                continue;
+            }
+            if r.height_m > GROUND_CLEARANCE_M {
+                return RockAhead::Blocks;
+            }
+            over = over.max(r.height_m);
+        }
+        if over > 0.0 {
+            RockAhead::DrivenOver(over)
+        } else {
+            RockAhead::Clear
         }
     }
 
@@ -80,5 +175,54 @@ impl Body {
             rel += std::f64::consts::TAU;
         }
         rel
+    }
+}
+
+enum RockAhead {
+    Clear,
+    DrivenOver(f64),
+    Blocks,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::config::TerrainSection;
+
+    fn flat() -> Terrain {
+        let cfg = TerrainSection {
+            size_m: 200.0,
+            rock_k: 0.0,
+            craters_per_km2: 0.0,
+            scarps: 0,
+            crevasses: 0,
+            rocky_fraction: 0.0,
+            regional_slope_deg: 0.0,
+            ..TerrainSection::default()
+        };
+        Terrain::new(&cfg).expect("a terrain")
+    }
+
+    #[test]
+    fn full_speed_makes_thirty_centimetres_a_second_on_clear_ground() {
+        let t = flat();
+        let mut b = Body::new(100.0, 100.0, 0.0);
+        let m = Mobility { top_speed_mps: 0.3, tip_over_rad: 1.0 };
+        let drive = DriveCommand { speed_mps: 1.0, turn_rate_radps: 0.0 };
+        for tick in 0..100 {
+            assert_eq!(b.drive(tick, drive, &t, m, 0.1), None);
+        }
+        assert!((b.distance_m - 3.0).abs() < 1e-6, "{}", b.distance_m);
+        assert!((b.y_m - 103.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_slope_past_the_limit_tips_the_rover_over() {
+        let t = flat();
+        let mut b = Body::new(100.0, 100.0, 0.0);
+        // Any real slope exceeds a zero limit.
+        let m = Mobility { top_speed_mps: 0.3, tip_over_rad: -1.0 };
+        let cause = b.drive(0, DriveCommand { speed_mps: 0.3, turn_rate_radps: 0.0 }, &t, m, 0.1);
+        assert_eq!(cause, Some(DeathCause::Tipped));
     }
 }

@@ -9,8 +9,7 @@ use crate::plot::Canvas;
 use crate::world::World;
 use crate::zone::CacheState;
 
-const BACKGROUND: [u8; 3] = [222, 196, 160];
-const GRID: [u8; 3] = [205, 178, 142];
+const GRID: [u8; 3] = [150, 120, 90];
 const LANDER: [u8; 3] = [20, 20, 20];
 const HINT: [u8; 3] = [120, 100, 80];
 const CACHE_RETURNED: [u8; 3] = [30, 150, 60];
@@ -35,9 +34,12 @@ impl Frame {
 pub fn write_map_png(world: &World, size_px: u32, out: impl Write) -> Result<(), png::EncodingError> {
     let zone = world.zone();
     let size = size_px as usize;
-    let mut c = Canvas::new(size, size, BACKGROUND);
+    // The hillshaded terrain, tinted toward Mars' butterscotch.
+    let shade = crate::terrain::hillshade_rgb(world.terrain(), size_px);
+    let tinted = shade.pixels.chunks(3).flat_map(|p| tint(p[0])).collect();
+    let mut c = Canvas::from_rgb(size, size, tinted);
     let f = Frame { size, scale: size as f64 / zone.size_m };
-    // A grid line every 100 m (every 10 m on small zones).
+    // A faint grid line every 100 m (every 10 m on small zones).
     let step = if zone.size_m > 300.0 { 100.0 } else { 10.0 };
     let mut g = step;
     while g < zone.size_m {
@@ -87,4 +89,10 @@ pub fn write_map_png(world: &World, size_px: u32, out: impl Write) -> Result<(),
 
 fn world_radius(world: &World) -> f64 {
     world.hint_radius_m()
+}
+
+/// A gray level of the hillshade as a Mars-ish colour.
+fn tint(gray: u8) -> [u8; 3] {
+    let g = f64::from(gray) / 255.0;
+    [(90.0 + 150.0 * g) as u8, (60.0 + 130.0 * g) as u8, (40.0 + 100.0 * g) as u8]
 }

@@ -71,6 +71,12 @@ impl Canvas {
         }
     }
 
+    /// A canvas over an existing RGB8 picture (row-major, `width × height × 3` bytes).
+    pub fn from_rgb(width: usize, height: usize, rgb: Vec<u8>) -> Self {
+        assert_eq!(rgb.len(), width * height * 3, "an RGB8 buffer of the stated size");
+        Self { width, height, rgb }
+    }
+
     /// Writes `text` in the 8×8 font with its top-left corner at (x, y).
     pub fn text(&mut self, x: usize, y: usize, text: &str, color: Rgb) {
         for (k, ch) in text.chars().enumerate() {

@@ -16,9 +16,12 @@ use protocol::wire::{
     ArmAction, Brief, CacheHint, Command, DriveCommand, GoalSighting, Images, Notice, SensorFrame, Tick,
 };
 
-use crate::body::Body;
+use std::sync::Arc;
+
+use crate::body::{Body, Mobility};
 use crate::ether::Ether;
 use crate::sol::{AirTemperature, SolError, Sun, SunState};
+use crate::terrain::{Terrain, TerrainError};
 use crate::vitals::Vitals;
 use crate::zone::{CacheState, Zone};
 
@@ -45,15 +48,34 @@ pub struct WorldOptions {
     pub faults: Vec<protocol::fault::Fault>,
 }
 
-/// What a participant asked for this tick.
-#[derive(Debug, Clone, Copy, Default)]
+/// What a participant asked for this tick, kept until [`World::advance`]
+/// applies every command in participant order.
+#[derive(Debug, Clone, Default)]
 struct Staged {
     drive: DriveCommand,
     arm: ArmAction,
     done: bool,
+    /// This tick's command arrived.
+    fresh: bool,
+    /// Frames to put on the air; buffers reused from tick to tick.
+    radio: Vec<(MessageClass, Vec<u8>)>,
+    radio_used: usize,
+    events: Vec<EventKind>,
+    retire: Vec<(u8, DeathCause)>,
+}
+
+/// Why a world could not be built from its configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error(transparent)]
+    Sun(#[from] SolError),
+    #[error(transparent)]
+    Terrain(#[from] TerrainError),
 }
 
 pub struct World {
+    terrain: Arc<Terrain>,
+    mobility: Mobility,
     sun: Sun,
     air: AirTemperature,
     /// The sun at the current tick.
@@ -89,13 +111,23 @@ impl World {
         config: &MissionConfig,
         participants: Vec<ParticipantSpec>,
         options: WorldOptions,
-    ) -> Result<Self, SolError> {
+    ) -> Result<Self, BuildError> {
+        Self::on_terrain(config, Arc::new(Terrain::new(&config.terrain)?), participants, options)
+    }
+
+    /// A world on a terrain already built (campaigns share one study zone).
+    pub fn on_terrain(
+        config: &MissionConfig,
+        terrain: Arc<Terrain>,
+        participants: Vec<ParticipantSpec>,
+        options: WorldOptions,
+    ) -> Result<Self, BuildError> {
         let sun = Sun::new(&config.site)?;
         let air = crate::vitals::air();
         let sun_now = sun.at(0.0);
         let air_c = air.celsius(&sun_now);
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-        let zone = Zone::generate(config, &mut rng);
+        let zone = Zone::generate(config, &terrain, &mut rng);
         let bodies = participants
             .iter()
             .enumerate()
@@ -127,7 +159,13 @@ impl World {
         let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
         let vitals =
             participants.iter().map(|p| (p.role != Role::Lander).then(|| Vitals::new(config, air_c))).collect();
+        let mobility = Mobility {
+            top_speed_mps: config.rover.top_speed_mps,
+            tip_over_rad: config.rover.tip_over_slope_deg.to_radians(),
+        };
         let mut world = Self {
+            terrain,
+            mobility,
             daylight: sun_now.elevation_rad > 0.0,
             sun,
             air,
@@ -249,6 +287,7 @@ impl World {
             internal_temp_c: vitals.map_or(0.0, |v| v.internal_temp_c() as f32),
             carrying: body.carrying,
             goal,
+            blocked: body.blocked_ticks > 0,
             daylight: self.daylight,
         }
     }
@@ -261,21 +300,58 @@ impl World {
         if self.gone[i].is_some() || command.tick != self.tick {
             return;
         }
-        self.staged[i] = Staged { drive: command.drive, arm: command.arm, done: command.done };
-        if !self.fault_active(p, FaultKind::Cut) {
-            for frame in &command.radio_out {
-                self.ether.offer(p, frame);
+        let s = &mut self.staged[i];
+        s.drive = command.drive;
+        s.arm = command.arm;
+        s.done = command.done;
+        s.fresh = true;
+        s.radio_used = 0;
+        for frame in &command.radio_out {
+            if s.radio_used == s.radio.len() {
+                s.radio.push((frame.class, Vec::with_capacity(frame.payload.len())));
             }
+            let (class, payload) = &mut s.radio[s.radio_used];
+            *class = frame.class;
+            payload.clear();
+            payload.extend_from_slice(frame.payload);
+            s.radio_used += 1;
         }
+        s.events.clear();
+        s.events.extend(command.events.iter().cloned());
+        s.retire.clear();
         if self.participants[i].role == Role::Lander {
-            for &(victim, cause) in &command.retire {
-                if usize::from(victim) < self.participants.len() {
-                    self.mark_gone(victim, cause);
+            s.retire.extend(command.retire.iter().copied());
+        }
+    }
+
+    /// Applies this tick's commands in participant order: first the lander's
+    /// retirements, so that a victim's command of this tick never counts,
+    /// whichever arrived first; then everyone's frames and events.
+    fn apply_commands(&mut self) {
+        for i in 0..self.staged.len() {
+            if self.staged[i].fresh {
+                for (victim, cause) in std::mem::take(&mut self.staged[i].retire) {
+                    if usize::from(victim) < self.participants.len() {
+                        self.mark_gone(victim, cause);
+                    }
                 }
             }
         }
-        for kind in &command.events {
-            self.push_event(i, kind.clone());
+        for i in 0..self.staged.len() {
+            let p = i as u8;
+            if !self.staged[i].fresh || self.gone[i].is_some() {
+                continue;
+            }
+            if !self.fault_active(p, FaultKind::Cut) {
+                let s = &self.staged[i];
+                for (class, payload) in &s.radio[..s.radio_used] {
+                    let frame = protocol::wire::RadioFrame { sender: p, seq: 0, class: *class, crc: 0, payload };
+                    self.ether.offer(p, &frame);
+                }
+            }
+            for kind in std::mem::take(&mut self.staged[i].events) {
+                self.push_event(i, kind);
+            }
         }
     }
 
@@ -340,16 +416,19 @@ impl World {
     /// end, and returns this tick's events ordered (tick, source, seq).
     pub fn advance(&mut self) -> &[MissionEvent] {
         let dt = TICK_SECONDS;
-        let top = self.config.rover.top_speed_mps;
+        self.apply_commands();
         for i in 0..self.participants.len() {
-            let staged = self.staged[i];
+            let (drive_cmd, arm) = (self.staged[i].drive, self.staged[i].arm);
             let (Some(body), Some(vitals)) = (self.bodies[i].as_mut(), self.vitals[i].as_mut()) else {
                 continue;
             };
             // Forced sleep at night, and no motion without charge.
             let asleep = !self.daylight;
-            let drive = if asleep || !vitals.has_charge() { DriveCommand::default() } else { staged.drive };
-            body.drive(self.tick, drive, top, dt, self.zone.size_m);
+            let drive = if asleep || !vitals.has_charge() { DriveCommand::default() } else { drive_cmd };
+            if let Some(cause) = body.drive(self.tick, drive, &self.terrain, self.mobility, dt) {
+                self.mark_gone(i as u8, cause);
+                continue;
+            }
             let air_c = self.air.celsius(&self.sun_now);
             let step = vitals.step(dt, &self.sun_now, air_c, asleep, body.speed_mps);
             if step.dead && body.alive() {
@@ -363,7 +442,7 @@ impl World {
                 cache.y_m = body.y_m;
             }
             if body.alive() {
-                self.apply_arm(i, staged.arm);
+                self.apply_arm(i, arm);
             }
         }
         if self.ended.is_none() {
@@ -381,6 +460,8 @@ impl World {
         self.events.clear();
         for s in &mut self.staged {
             s.arm = ArmAction::None;
+            s.fresh = false;
+            s.radio_used = 0;
         }
         self.tick += 1;
         self.ether.begin_tick(self.tick);
@@ -534,6 +615,10 @@ impl World {
     /// Bits per class on the air, per span of `protocol::link::SERIES_TICKS` ticks.
     pub fn bandwidth_series(&self, p: u8) -> &[[u32; 4]] {
         self.ether.series(p)
+    }
+
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
     }
 
     pub fn hint_radius_m(&self) -> f64 {

@@ -1,13 +1,16 @@
-//! The study zone: where the lander stands and where the caches lie.
-//!
-//! PLACEHOLDER: replaced by "World: a Mars terrain and sensors faithful to the
-//! literature". Until then the zone is flat and empty, with the caches placed
-//! at seeded random sites around the lander.
+//! The mission's layout on the study zone: where the lander stands and where
+//! the caches lie, from the mission seed. The lander lands on gentle ground;
+//! caches lie wherever they fell, reachable or not, as in the paper.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use protocol::config::MissionConfig;
+
+use crate::terrain::Terrain;
+
+/// Steepest ground the lander sets down on (and its rovers roll off onto).
+const LANDING_SLOPE_RAD: f64 = 0.14;
 
 /// A cache container.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,13 +42,20 @@ pub struct Zone {
 
 impl Zone {
     /// Places the lander and the caches from the mission seed.
-    pub fn generate(config: &MissionConfig, rng: &mut ChaCha8Rng) -> Self {
+    pub fn generate(config: &MissionConfig, terrain: &Terrain, rng: &mut ChaCha8Rng) -> Self {
         let size = config.terrain.size_m;
         let m = &config.mission;
-        // The lander lands well inside the zone so every cache fits around it.
+        // The lander lands well inside the zone so every cache fits around it,
+        // on ground gentle enough for its rovers to roll off (a few tries).
         let margin = m.cache_max_distance_m.min(size / 2.0);
-        let lander_x_m = rng.gen_range(margin..=size - margin);
-        let lander_y_m = rng.gen_range(margin..=size - margin);
+        let mut site = (size / 2.0, size / 2.0);
+        for _ in 0..64 {
+            site = (rng.gen_range(margin..=size - margin), rng.gen_range(margin..=size - margin));
+            if (0..4).all(|k| terrain.slope_rad(site.0 + 2.0 * f64::from(k), site.1) < LANDING_SLOPE_RAD) {
+                break;
+            }
+        }
+        let (lander_x_m, lander_y_m) = site;
         let caches = (0..m.caches)
             .map(|_| {
                 let r = rng.gen_range(m.cache_min_distance_m..m.cache_max_distance_m);
