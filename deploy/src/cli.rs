@@ -25,6 +25,11 @@ pub enum Command {
         after_help = "Examples:\n  bismarc run --seed 7 --max-sim-time 20min\n  bismarc run --transport zenoh --out /tmp/m1\n  bismarc run --pace 1.0            # real time, for demos\n  bismarc run --scouts 1 --retrievals 3\n  bismarc run --kill scout@2h        # SIGKILL the scout two sim hours in\n  bismarc run --fault cut:retrieval-1@10min..20min\n\nThe run folder (default runs/<mission-id>/) holds report.json, events.jsonl,\nlogs/<process>.jsonl, map.png, and while running pids.json and zenoh.json."
     )]
     Run(RunArgs),
+    /// Draw the study zone (hillshade, caches, hint circles, lander) or export it at full detail.
+    #[command(
+        after_help = "Examples:\n  bismarc terrain --out terrain.png\n  bismarc terrain --config deploy/fleets/paper-zone.toml --out zone.png --size 1024\n  bismarc terrain --export /tmp/t --region 400,400,500,500 --cell 0.05"
+    )]
+    Terrain(TerrainArgs),
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),
@@ -86,6 +91,46 @@ impl RunArgs {
 
 fn parse_kill(s: &str) -> Result<protocol::fault::Fault, String> {
     format!("kill:{s}").parse().map_err(|e: protocol::fault::FaultParseError| e.to_string())
+}
+
+#[derive(Debug, Args)]
+pub struct TerrainArgs {
+    /// Mission seed: where the lander and the caches are (the zone itself follows [terrain] seed).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Fleet config (TOML). Default: the paper's settings.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write the picture here (PNG).
+    #[arg(long, required_unless_present = "export")]
+    pub out: Option<PathBuf>,
+    /// Picture side in pixels.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(64..=8192))]
+    pub size: u32,
+    /// Tint the picture by the crude map handed to the rovers (green smooth → red impassable).
+    #[arg(long)]
+    pub crude: bool,
+    /// Write height.png, height.json, rocks.csv and craters.csv of a region to this folder.
+    #[arg(long)]
+    pub export: Option<PathBuf>,
+    /// The region to export, metres in the zone frame: X0,Y0,X1,Y1 (default: the whole zone).
+    #[arg(long, value_parser = parse_region)]
+    pub region: Option<[f64; 4]>,
+    /// Export cell size, metres.
+    #[arg(long, default_value_t = 1.0)]
+    pub cell: f64,
+}
+
+fn parse_region(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{s}`: write X0,Y0,X1,Y1 in metres"))?;
+    match v[..] {
+        [x0, y0, x1, y1] if x1 > x0 && y1 > y0 => Ok([x0, y0, x1, y1]),
+        _ => Err(format!("`{s}`: write X0,Y0,X1,Y1 in metres with X1 > X0 and Y1 > Y0")),
+    }
 }
 
 #[derive(Debug, Args)]

@@ -1,5 +1,8 @@
-//! The mission configuration as `bismarc run` uses it: the file (or the
-//! shipped paper fleet), then the command line's overrides.
+//! The mission configuration as the CLI uses it: the file (or the shipped
+//! paper fleet), its DEM path made relative to the file, then the command
+//! line's overrides.
+
+use std::path::Path;
 
 use protocol::config::{ConfigError, MissionConfig};
 
@@ -8,13 +11,27 @@ use crate::cli::RunArgs;
 /// The paper's fleet, shipped inside the binary so `cargo install` needs no files.
 pub const PAPER_TOML: &str = include_str!("../fleets/paper.toml");
 
-pub fn load(args: &RunArgs) -> Result<MissionConfig, ConfigError> {
-    let (mut config, file) = match &args.config {
-        Some(path) => (MissionConfig::from_file(path)?, path.display().to_string()),
+/// Reads `file` (or the paper fleet); a relative `[terrain] dem` is taken
+/// relative to the config file's folder, as a reader of the file expects.
+pub fn load_file(file: Option<&Path>) -> Result<(MissionConfig, String), ConfigError> {
+    Ok(match file {
+        Some(path) => {
+            let mut config = MissionConfig::from_file(path)?;
+            if let (Some(dem), Some(dir)) = (&config.terrain.dem, path.parent()) {
+                if dem.is_relative() {
+                    config.terrain.dem = Some(dir.join(dem));
+                }
+            }
+            (config, path.display().to_string())
+        }
         None => {
             (MissionConfig::from_toml(PAPER_TOML, "deploy/fleets/paper.toml")?, "deploy/fleets/paper.toml".to_owned())
         }
-    };
+    })
+}
+
+pub fn load(args: &RunArgs) -> Result<MissionConfig, ConfigError> {
+    let (mut config, file) = load_file(args.config.as_deref())?;
     if let Some(n) = args.scouts {
         config.fleet.scouts = n;
     }

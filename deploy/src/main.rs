@@ -10,6 +10,7 @@ mod cli;
 mod fleet_config;
 mod run;
 mod summary;
+mod terrain_cmd;
 mod twin;
 
 use cli::{Cli, Command, RunArgs};
@@ -18,6 +19,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(args) => run_command(&args),
+        Command::Terrain(args) => terrain_cmd::run(&args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
@@ -43,6 +45,13 @@ fn run_command(args: &RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // A DEM is read here once, so a bad one is bad input named up front, not a world that fails to start.
+    if config.terrain.dem.is_some() {
+        if let Err(e) = world::terrain::Terrain::new(&config.terrain) {
+            eprintln!("bismarc: {e}");
+            return ExitCode::from(2);
+        }
+    }
     let participants = config.participants();
     for f in args.all_faults() {
         if f.resolve(&participants).is_none_or(|p| participants[usize::from(p)].role == protocol::names::Role::Lander) {

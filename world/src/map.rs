@@ -32,12 +32,30 @@ impl Frame {
 
 /// Renders the map as PNG into `out`.
 pub fn write_map_png(world: &World, size_px: u32, out: impl Write) -> Result<(), png::EncodingError> {
+    draw(world, size_px, &MapLayers { paths: true, crude: false }).write_png(out)
+}
+
+/// What `bismarc terrain` draws: the zone as the rovers land on it.
+pub fn write_terrain_png(world: &World, size_px: u32, crude: bool, out: impl Write) -> Result<(), png::EncodingError> {
+    draw(world, size_px, &MapLayers { paths: false, crude }).write_png(out)
+}
+
+struct MapLayers {
+    paths: bool,
+    /// Tint by the crude map's 4-bit labels (green smooth → red impassable).
+    crude: bool,
+}
+
+fn draw(world: &World, size_px: u32, layers: &MapLayers) -> Canvas {
     let zone = world.zone();
     let size = size_px as usize;
     // The hillshaded terrain, tinted toward Mars' butterscotch.
     let shade = crate::terrain::hillshade_rgb(world.terrain(), size_px);
     let tinted = shade.pixels.chunks(3).flat_map(|p| tint(p[0])).collect();
     let mut c = Canvas::from_rgb(size, size, tinted);
+    if layers.crude {
+        overlay_crude(&mut c, world);
+    }
     let f = Frame { size, scale: size as f64 / zone.size_m };
     // A faint grid line every 100 m (every 10 m on small zones).
     let step = if zone.size_m > 300.0 { 100.0 } else { 10.0 };
@@ -54,7 +72,7 @@ pub fn write_map_png(world: &World, size_px: u32, out: impl Write) -> Result<(),
         c.ring(hx, hy, world_radius(world) * f.scale, HINT);
     }
     let (mut scouts, mut retrievals) = (0, 0);
-    for (spec, body) in world.paths() {
+    for (spec, body) in world.paths().filter(|_| layers.paths) {
         let color = if spec.role == Role::Scout {
             scouts += 1;
             SCOUT[(scouts - 1) % SCOUT.len()]
@@ -82,9 +100,29 @@ pub fn write_map_png(world: &World, size_px: u32, out: impl Write) -> Result<(),
         c.disc(lx + d, ly - d, 1.0, LANDER);
     }
 
-    c.text(8, 8, "bismarc map: lander X, caches (green home, red not), hint circles, paths", [40, 30, 20]);
+    let legend = if layers.paths {
+        "bismarc map: lander X, caches (green home, red not), hint circles, paths"
+    } else {
+        "bismarc terrain: lander X, caches (red), their hint circles"
+    };
+    c.text(8, 8, legend, [40, 30, 20]);
     c.text(8, 20, &format!("{} m zone, north up; scout blue, retrieval orange/purple", zone.size_m), [40, 30, 20]);
-    c.write_png(out)
+    c
+}
+
+/// Blends each pixel toward the colour of its crude-map cell's label.
+fn overlay_crude(c: &mut Canvas, world: &World) {
+    let crude = world.terrain().crude_map();
+    let size_m = world.terrain().size_m();
+    for y in 0..c.height {
+        for x in 0..c.width {
+            let (xm, ym) =
+                ((x as f64 + 0.5) / c.width as f64 * size_m, size_m - (y as f64 + 0.5) / c.height as f64 * size_m);
+            let label = f64::from(crude.label(xm, ym)) / 15.0;
+            let hue = [(255.0 * label) as u8, (255.0 * (1.0 - label)) as u8, 40];
+            c.blend(x, y, hue, 0.35);
+        }
+    }
 }
 
 fn world_radius(world: &World) -> f64 {

@@ -61,6 +61,17 @@ impl Canvas {
         }
     }
 
+    /// Mixes `color` into one pixel with weight `alpha` (0–1).
+    pub fn blend(&mut self, x: usize, y: usize, color: Rgb, alpha: f64) {
+        if x < self.width && y < self.height {
+            let i = (y * self.width + x) * 3;
+            for (px, c) in self.rgb[i..i + 3].iter_mut().zip(color) {
+                let old = f64::from(*px);
+                *px = (old + (f64::from(c) - old) * alpha) as u8;
+            }
+        }
+    }
+
     /// Fills the rectangle [x0, x1) × [y0, y1) in pixels.
     pub fn rect(&mut self, x0: usize, y0: usize, x1: usize, y1: usize, color: Rgb) {
         for y in y0..y1.min(self.height) {
