@@ -53,8 +53,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let zenoh = lockstep_processes(args.ticks / 4, "zenoh", frame)?;
     iceoryx::cleanup_dead_nodes();
     iceoryx::release_domain_if_idle();
+    progress("stereo rendering and the world's step on the default terrain");
+    let (stereo_render_us, goal_render_us) = render_costs()?;
+    let world_step_us = world_step_cost()?;
 
     let out = serde_json::json!({
+        "stereo_render_us": round2(stereo_render_us),
+        "goal_render_us": round2(goal_render_us),
+        "world_step_us": round2(world_step_us),
         "ipc_fanout_roundtrip_us": round2(fanout_mean),
         "ipc_fanout_roundtrip_us_median": round2(fanout_median),
         "lockstep_tick_us_multiprocess": round2(multi),
@@ -81,6 +87,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "lockstep tick, {ROVERS} rover processes, zenoh:      {zenoh:.1} µs  ({:.1} × iceoryx2)",
             zenoh / multi
         );
+        println!("stereo pair render (2 × 256 × 128), default terrain: {stereo_render_us:.1} µs (goal ≤ 200); goal camera {goal_render_us:.1} µs");
+        println!("world step, {ROVERS} rovers, no rendering: {world_step_us:.2} µs");
     }
     Ok(())
 }
@@ -91,6 +99,67 @@ const ROUNDS: u64 = 5;
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// Mean µs of a stereo pair and of a goal image, at poses spread over the default zone.
+fn render_costs() -> anyhow::Result<(f64, f64)> {
+    let config = MissionConfig::default();
+    let terrain = world::terrain::Terrain::new(&config.terrain)?;
+    let mut cams = world::view::Cameras::default();
+    let size = terrain.size_m();
+    let poses: Vec<(f64, f64, f64)> = (0..40)
+        .map(|k| {
+            let f = f64::from(k);
+            (size * (0.2 + 0.6 * (f * 0.37).fract()), size * (0.2 + 0.6 * (f * 0.61).fract()), f * 0.7)
+        })
+        .collect();
+    // Warm the rock tiles and buffers first: the mission renders where it already is.
+    for &(x, y, h) in &poses {
+        cams.render(&terrain, x, y, h, &[]);
+    }
+    let (mut stereo, mut goal) = (0.0, 0.0);
+    let rounds = 5;
+    let mut rocks = Vec::new();
+    let mut stereo_r = world::sensors::Renderer::new(world::sensors::CameraModel::stereo());
+    let mut goal_r = world::sensors::Renderer::new(world::sensors::CameraModel::goal());
+    let mut out = vec![0u8; 2 * 256 * 128];
+    let mut gout = vec![0u8; world::sensors::CameraModel::goal().image_len()];
+    for _ in 0..rounds {
+        for &(x, y, h) in &poses {
+            let scene = world::view::WorldScene::around(&terrain, x, y, h, &[], &mut rocks);
+            let t0 = Instant::now();
+            stereo_r.render_stereo(&scene, x, y, h, &mut out);
+            stereo += t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            goal_r.render_mono(&scene, x, y, h, &mut gout);
+            goal += t1.elapsed().as_secs_f64();
+        }
+    }
+    let n = (rounds * poses.len()) as f64;
+    Ok((stereo * 1e6 / n, goal * 1e6 / n))
+}
+
+/// Mean µs of one world step of three driving rovers (no cameras, no IPC).
+fn world_step_cost() -> anyhow::Result<f64> {
+    let config = bench_config();
+    let participants = rover_participants(&config);
+    let mut world = World::new(&config, participants, WorldOptions { seed: 1, ..WorldOptions::default() })?;
+    let ticks = 20_000u64;
+    let t0 = Instant::now();
+    for _ in 0..ticks {
+        for p in 0..ROVERS as u8 {
+            let command = protocol::wire::Command {
+                tick: world.tick(),
+                participant: p,
+                drive: protocol::wire::DriveCommand { speed_mps: 0.3, turn_rate_radps: 0.05 },
+                ..protocol::wire::Command::default()
+            };
+            world.stage(p, &command);
+        }
+        world.advance();
+        world.next_tick();
+    }
+    Ok(t0.elapsed().as_secs_f64() * 1e6 / ticks as f64)
 }
 
 fn round2(v: f64) -> f64 {

@@ -30,6 +30,11 @@ pub enum Command {
         after_help = "Examples:\n  bismarc terrain --out terrain.png\n  bismarc terrain --config deploy/fleets/paper-zone.toml --out zone.png --size 1024\n  bismarc terrain --export /tmp/t --region 400,400,500,500 --cell 0.05"
     )]
     Terrain(TerrainArgs),
+    /// Render what a rover's stereo pair and goal camera see from a pose.
+    #[command(
+        after_help = "Examples:\n  bismarc view --at 500,500,90 --out view.png   # x, y in metres, heading degrees clockwise from north"
+    )]
+    View(ViewArgs),
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),
@@ -130,6 +135,35 @@ fn parse_region(s: &str) -> Result<[f64; 4], String> {
     match v[..] {
         [x0, y0, x1, y1] if x1 > x0 && y1 > y0 => Ok([x0, y0, x1, y1]),
         _ => Err(format!("`{s}`: write X0,Y0,X1,Y1 in metres with X1 > X0 and Y1 > Y0")),
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// Mission seed: where the caches and the lander are.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Fleet config (TOML). Default: the paper's settings.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Pose in the zone frame: X,Y in metres from the south-west corner, optional heading in degrees clockwise from north.
+    #[arg(long, value_parser = parse_pose)]
+    pub at: [f64; 3],
+    /// Write the picture here (PNG).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn parse_pose(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{s}`: write X,Y[,HEADING_DEG]"))?;
+    match v[..] {
+        [x, y] => Ok([x, y, 0.0]),
+        [x, y, h] => Ok([x, y, h]),
+        _ => Err(format!("`{s}`: write X,Y[,HEADING_DEG]")),
     }
 }
 

@@ -12,6 +12,7 @@ mod run;
 mod summary;
 mod terrain_cmd;
 mod twin;
+mod view_cmd;
 
 use cli::{Cli, Command, RunArgs};
 
@@ -20,6 +21,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run(args) => run_command(&args),
         Command::Terrain(args) => terrain_cmd::run(&args),
+        Command::View(args) => view_cmd::run(&args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

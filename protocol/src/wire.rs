@@ -117,6 +117,11 @@ pub struct Images<'a> {
     /// Left then right image, 8-bit gray, row-major.
     #[serde(borrow, with = "serde_bytes")]
     pub stereo: &'a [u8],
+    pub goal_width: u16,
+    pub goal_height: u16,
+    /// The 20° goal camera, 8-bit gray, row-major (empty when not rendered).
+    #[serde(borrow, with = "serde_bytes")]
+    pub goal: &'a [u8],
 }
 
 /// A note from the world to the lander's station about the lockstep itself.
@@ -242,7 +247,7 @@ mod tests {
             tick: 42,
             brief: None,
             sensors: SensorFrame::default(),
-            images: Some(Images { width: 10, height: 50, stereo: &image }),
+            images: Some(Images { width: 10, height: 50, stereo: &image, goal_width: 0, goal_height: 0, goal: &[] }),
             radio_in: vec![RadioFrame {
                 sender: 1,
                 seq: 9,

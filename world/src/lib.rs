@@ -12,6 +12,7 @@ pub mod sensors;
 pub mod shell;
 pub mod sol;
 pub mod terrain;
+pub mod view;
 pub mod vitals;
 pub mod world;
 pub mod zone;

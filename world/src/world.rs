@@ -20,8 +20,10 @@ use std::sync::Arc;
 
 use crate::body::{Body, Mobility};
 use crate::ether::Ether;
+use crate::sensors::{ObjectKind, SceneObject};
 use crate::sol::{AirTemperature, SolError, Sun, SunState};
 use crate::terrain::{Terrain, TerrainError};
+use crate::view::Cameras;
 use crate::vitals::Vitals;
 use crate::zone::{CacheState, Zone};
 
@@ -57,6 +59,7 @@ struct Staged {
     done: bool,
     /// This tick's command arrived.
     fresh: bool,
+    want_images: bool,
     /// Frames to put on the air; buffers reused from tick to tick.
     radio: Vec<(MessageClass, Vec<u8>)>,
     radio_used: usize,
@@ -75,6 +78,14 @@ pub enum BuildError {
 
 pub struct World {
     terrain: Arc<Terrain>,
+    /// Each rover's cameras, made on its first request for images.
+    cameras: Vec<Option<Box<Cameras>>>,
+    /// Whether participant i's images were rendered for the current tick.
+    rendered: Vec<bool>,
+    /// Beacons the scout deployed, where they stand.
+    beacons: Vec<(f64, f64)>,
+    /// Scratch list of the objects a camera sees.
+    scene_objects: Vec<SceneObject>,
     mobility: Mobility,
     sun: Sun,
     air: AirTemperature,
@@ -165,6 +176,10 @@ impl World {
         };
         let mut world = Self {
             terrain,
+            cameras: (0..participants.len()).map(|_| None).collect(),
+            rendered: vec![false; participants.len()],
+            beacons: Vec::new(),
+            scene_objects: Vec::new(),
             mobility,
             daylight: sun_now.elevation_rad > 0.0,
             sun,
@@ -246,11 +261,24 @@ impl World {
                 ..SensorFrame::default()
             },
         };
-        let images = (!self.bench_payload.is_empty()).then(|| Images {
-            width: 256,
-            height: (self.bench_payload.len() / 512) as u16,
-            stereo: &self.bench_payload,
-        });
+        let images = match self.cameras.get(i).and_then(|c| c.as_deref()) {
+            Some(cams) if self.rendered[i] => Some(Images {
+                width: cams.stereo_model.width as u16,
+                height: cams.stereo_model.height as u16,
+                stereo: &cams.stereo_image,
+                goal_width: cams.goal_model.width as u16,
+                goal_height: cams.goal_model.height as u16,
+                goal: &cams.goal_image,
+            }),
+            _ => (!self.bench_payload.is_empty()).then(|| Images {
+                width: 256,
+                height: (self.bench_payload.len() / 512) as u16,
+                stereo: &self.bench_payload,
+                goal_width: 0,
+                goal_height: 0,
+                goal: &[],
+            }),
+        };
         let is_station = self.participants[i].role == Role::Lander;
         Tick {
             tick: self.tick,
@@ -304,6 +332,7 @@ impl World {
         s.drive = command.drive;
         s.arm = command.arm;
         s.done = command.done;
+        s.want_images = command.want_images;
         s.fresh = true;
         s.radio_used = 0;
         for frame in &command.radio_out {
@@ -352,6 +381,64 @@ impl World {
             for kind in std::mem::take(&mut self.staged[i].events) {
                 self.push_event(i, kind);
             }
+        }
+    }
+
+    /// Renders the cameras of every rover that asked for images this tick;
+    /// they arrive in its next tick.
+    fn render_requested(&mut self) {
+        for i in 0..self.participants.len() {
+            self.rendered[i] = false;
+            let Some(body) = self.bodies[i].as_ref() else { continue };
+            if !self.staged[i].want_images || !body.alive() {
+                continue;
+            }
+            let (x, y, heading) = (body.x_m, body.y_m, body.heading_rad);
+            self.scene_objects.clear();
+            for c in self.zone.caches.iter().filter(|c| c.state == CacheState::Lying) {
+                self.scene_objects.push(SceneObject {
+                    x_m: c.x_m,
+                    y_m: c.y_m,
+                    radius_m: 0.15,
+                    height_m: 0.3,
+                    shade: 235,
+                    kind: ObjectKind::Cache,
+                });
+            }
+            for &(bx, by) in &self.beacons {
+                self.scene_objects.push(SceneObject {
+                    x_m: bx,
+                    y_m: by,
+                    radius_m: 0.03,
+                    height_m: 0.8,
+                    shade: 250,
+                    kind: ObjectKind::Beacon,
+                });
+            }
+            for (k, other) in self.bodies.iter().enumerate() {
+                if let Some(o) = other.as_ref().filter(|_| k != i) {
+                    self.scene_objects.push(SceneObject {
+                        x_m: o.x_m,
+                        y_m: o.y_m,
+                        radius_m: 0.3,
+                        height_m: 0.35,
+                        shade: 200,
+                        kind: ObjectKind::Rover,
+                    });
+                }
+            }
+            let (lx, ly) = (self.zone.lander_x_m, self.zone.lander_y_m);
+            self.scene_objects.push(SceneObject {
+                x_m: lx,
+                y_m: ly,
+                radius_m: 1.0,
+                height_m: 1.0,
+                shade: 220,
+                kind: ObjectKind::Lander,
+            });
+            let cams = self.cameras[i].get_or_insert_with(Box::default);
+            cams.render(&self.terrain, x, y, heading, &self.scene_objects);
+            self.rendered[i] = true;
         }
     }
 
@@ -449,6 +536,7 @@ impl World {
             self.check_end();
         }
         self.notices.clear();
+        self.render_requested();
         self.flood();
         self.ether.run_tick(self.tick);
         MissionEvent::sort(&mut self.events);
@@ -522,6 +610,7 @@ impl World {
                         && (c.x_m - x).hypot(c.y_m - y) <= self.config.rover.goal_camera_range_m
                 });
                 if let Some(k) = near {
+                    self.beacons.push((x, y));
                     self.world_event(EventKind::BeaconDeployed { cache: k as u8, x_m: round_cm(x), y_m: round_cm(y) });
                 }
             }

@@ -28,6 +28,26 @@ impl Grid {
         bilinear(&self.data, (self.cols, self.rows), self.cell_m, x_m, y_m)
     }
 
+    /// The grid at half the resolution (each node the mean of up to 2 × 2 nodes).
+    pub fn halved(&self) -> Self {
+        let (cols, rows) = (self.cols.div_ceil(2).max(2), self.rows.div_ceil(2).max(2));
+        let mut data = Vec::with_capacity(cols * rows);
+        for j in 0..rows {
+            for i in 0..cols {
+                let (mut sum, mut n) = (0.0f32, 0.0f32);
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (a, b) = (2 * i + di, 2 * j + dj);
+                    if a < self.cols && b < self.rows {
+                        sum += self.data[b * self.cols + a];
+                        n += 1.0;
+                    }
+                }
+                data.push(sum / n.max(1.0));
+            }
+        }
+        Self { cols, rows, cell_m: self.cell_m * 2.0, data }
+    }
+
     /// Adds `f(x, y)` to every node.
     pub fn add(&mut self, f: impl Fn(f64, f64) -> f64) {
         for (j, row) in self.data.chunks_exact_mut(self.cols).enumerate() {

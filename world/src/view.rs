@@ -1,0 +1,134 @@
+//! What a rover's cameras see: the terrain and the world's objects as a
+//! [`Scene`] for the renderer, and the cameras of one rover.
+
+use crate::sensors::{CameraModel, ObjectKind, Renderer, Scene, SceneObject};
+use crate::terrain::{Rock, Terrain};
+
+/// Rocks farther than this are left out of a view.
+const ROCK_RANGE_M: f64 = 25.0;
+/// Rocks smaller than this are left out of a view.
+const MIN_ROCK_DIAMETER_M: f64 = 0.15;
+/// A rock is drawn when it spans at least this many radians (≈ 3 pixels of the 130° camera).
+const MIN_ROCK_ANGLE_RAD: f64 = 0.025;
+
+/// The terrain plus the objects standing on it, seen from one place.
+pub struct WorldScene<'a> {
+    terrain: &'a Terrain,
+    objects: Vec<SceneObject>,
+}
+
+impl<'a> WorldScene<'a> {
+    /// The scene a camera at (x, y) looking along `heading_rad` sees: the
+    /// rocks ahead of it, big enough to span three pixels, within
+    /// [`ROCK_RANGE_M`], and `others`.
+    pub fn around(
+        terrain: &'a Terrain,
+        x_m: f64,
+        y_m: f64,
+        heading_rad: f64,
+        others: &[SceneObject],
+        rocks: &mut Vec<Rock>,
+    ) -> Self {
+        rocks.clear();
+        // Only the half-plane ahead (the camera sees 130°): fetch a box around it.
+        let (sin, cos) = heading_rad.sin_cos();
+        let (cx, cy) = (x_m + sin * ROCK_RANGE_M / 2.0, y_m + cos * ROCK_RANGE_M / 2.0);
+        let half = ROCK_RANGE_M * 0.75;
+        terrain.rocks_in(cx - half, cy - half, cx + half, cy + half, rocks);
+        let mut objects: Vec<SceneObject> = rocks
+            .iter()
+            .filter(|r| {
+                let (dx, dy) = (r.x_m - x_m, r.y_m - y_m);
+                let ahead = dx * sin + dy * cos;
+                let d = dx.hypot(dy);
+                r.diameter_m >= MIN_ROCK_DIAMETER_M
+                    && ahead > -r.diameter_m
+                    && d <= ROCK_RANGE_M
+                    && r.diameter_m >= MIN_ROCK_ANGLE_RAD * d
+            })
+            .map(|r| SceneObject {
+                x_m: r.x_m,
+                y_m: r.y_m,
+                radius_m: r.diameter_m / 2.0,
+                height_m: r.height_m,
+                shade: 70 + ((r.x_m * 13.7 + r.y_m * 7.1).fract().abs() * 50.0) as u8,
+                kind: ObjectKind::Rock,
+            })
+            .collect();
+        objects.extend_from_slice(others);
+        Self { terrain, objects }
+    }
+}
+
+impl WorldScene<'_> {
+    /// How many objects the view holds.
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+}
+
+impl Scene for WorldScene<'_> {
+    fn ground_height_m(&self, x_m: f64, y_m: f64) -> f64 {
+        self.terrain.ground_height_m(x_m, y_m)
+    }
+
+    fn ground_shade(&self, x_m: f64, y_m: f64) -> u8 {
+        shade(self.terrain.rocky(x_m, y_m), self.terrain.ground_height_m(x_m, y_m))
+    }
+
+    fn ground_line(&self, x_m: f64, y_m: f64, step_x_m: f64, step_y_m: f64, heights_m: &mut [f64], shades: &mut [u8]) {
+        self.terrain.render_line(x_m, y_m, step_x_m, step_y_m, heights_m);
+        for (i, (s, h)) in shades.iter_mut().zip(heights_m.iter()).enumerate() {
+            let rocky = self.terrain.rocky(x_m + i as f64 * step_x_m, y_m + i as f64 * step_y_m);
+            *s = shade(rocky, *h);
+        }
+    }
+
+    fn objects_near(&self, x_m: f64, y_m: f64, radius_m: f64, out: &mut Vec<SceneObject>) {
+        let r2 = radius_m * radius_m;
+        out.extend(self.objects.iter().filter(|o| (o.x_m - x_m).powi(2) + (o.y_m - y_m).powi(2) <= r2));
+    }
+}
+
+/// Ground gray: sand lighter than rocky patches, with a texture from the height
+/// so that stereo matching has something to hold on to.
+fn shade(rocky: bool, height_m: f64) -> u8 {
+    let base = if rocky { 105.0 } else { 150.0 };
+    let texture = ((height_m * 9.1).fract() - 0.5) * 36.0;
+    (base + texture).clamp(0.0, 255.0) as u8
+}
+
+/// One rover's cameras with their image buffers, allocated once.
+pub struct Cameras {
+    stereo: Renderer,
+    goal: Renderer,
+    pub stereo_image: Vec<u8>,
+    pub goal_image: Vec<u8>,
+    pub stereo_model: CameraModel,
+    pub goal_model: CameraModel,
+    rocks: Vec<Rock>,
+}
+
+impl Default for Cameras {
+    fn default() -> Self {
+        let (stereo_model, goal_model) = (CameraModel::stereo(), CameraModel::goal());
+        Self {
+            stereo: Renderer::new(stereo_model),
+            goal: Renderer::new(goal_model),
+            stereo_image: vec![0; 2 * stereo_model.width * stereo_model.height],
+            goal_image: vec![0; goal_model.width * goal_model.height],
+            stereo_model,
+            goal_model,
+            rocks: Vec::with_capacity(4096),
+        }
+    }
+}
+
+impl Cameras {
+    /// Renders the stereo pair and the goal camera from a pose.
+    pub fn render(&mut self, terrain: &Terrain, x_m: f64, y_m: f64, heading_rad: f64, others: &[SceneObject]) {
+        let scene = WorldScene::around(terrain, x_m, y_m, heading_rad, others, &mut self.rocks);
+        self.stereo.render_stereo(&scene, x_m, y_m, heading_rad, &mut self.stereo_image);
+        self.goal.render_mono(&scene, x_m, y_m, heading_rad, &mut self.goal_image);
+    }
+}
