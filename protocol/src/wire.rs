@@ -90,11 +90,32 @@ pub struct GoalSighting {
     pub bearing_rad: f32,
 }
 
+/// A deployed beacon as the rover's receiver measures it (within 200 m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BeaconFix {
+    /// The cache the beacon marks.
+    pub beacon: u8,
+    pub range_m: f32,
+    /// Relative to the rover's heading, clockwise positive.
+    pub bearing_rad: f32,
+}
+
 /// Everything a rover's sensors tell it this tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SensorFrame {
-    /// Odometry pose estimate in the zone frame.
+    /// PLACEHOLDER: replaced by "Rover brain" localization — the true pose,
+    /// until the brain localizes from `odometry`, the sun sensor and landmarks.
     pub pose: Pose,
+    /// Wheel odometry's pose estimate: drifts with slip and encoder noise.
+    pub odometry: Pose,
+    /// Accelerometer, body frame (x forward, y left, z up), m/s² (gravity included).
+    pub accel_mps2: [f32; 3],
+    /// Gyro yaw rate, clockwise positive.
+    pub yaw_rate_radps: f32,
+    /// Heading from the sun sensor, when the sun is up.
+    pub sun_heading_rad: Option<f32>,
+    /// Beacons heard, nearest first.
+    pub beacons: [Option<BeaconFix>; 4],
     /// Where the lander stands (known from landing).
     pub lander: Pose,
     pub speed_mps: f32,
@@ -227,6 +248,8 @@ pub enum Upstream<'a> {
 }
 
 /// Everything that flows from the world to a participant.
+// A Tick is decoded in place once a tick; boxing it would allocate on the hot path.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Downstream<'a> {
     #[serde(borrow)]

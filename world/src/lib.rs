@@ -5,6 +5,7 @@
 pub mod bandwidth;
 pub mod body;
 pub mod ether;
+pub mod instruments;
 pub mod map;
 pub mod mirror;
 pub mod plot;

@@ -20,7 +20,8 @@ use std::sync::Arc;
 
 use crate::body::{Body, Mobility};
 use crate::ether::Ether;
-use crate::sensors::{ObjectKind, SceneObject};
+use crate::instruments::{Instruments, Motion};
+use crate::sensors::{Beacon, ObjectKind, PlanarPose, SceneObject};
 use crate::sol::{AirTemperature, SolError, Sun, SunState};
 use crate::terrain::{Terrain, TerrainError};
 use crate::view::Cameras;
@@ -83,7 +84,9 @@ pub struct World {
     /// Whether participant i's images were rendered for the current tick.
     rendered: Vec<bool>,
     /// Beacons the scout deployed, where they stand.
-    beacons: Vec<(f64, f64)>,
+    beacons: Vec<Beacon>,
+    /// Each rover's instruments; `None` for the lander's station.
+    instruments: Vec<Option<Instruments>>,
     /// Scratch list of the objects a camera sees.
     scene_objects: Vec<SceneObject>,
     mobility: Mobility,
@@ -179,6 +182,7 @@ impl World {
             cameras: (0..participants.len()).map(|_| None).collect(),
             rendered: vec![false; participants.len()],
             beacons: Vec::new(),
+            instruments: Vec::new(),
             scene_objects: Vec::new(),
             mobility,
             daylight: sun_now.elevation_rad > 0.0,
@@ -226,6 +230,17 @@ impl World {
                 hint_radius_m: world.config.mission.cache_hint_radius_m,
             });
         }
+        world.instruments = world
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                b.as_ref().map(|b| {
+                    let start = PlanarPose { x_m: b.x_m, y_m: b.y_m, heading_rad: b.heading_rad };
+                    Instruments::new(world.options.seed, i as u8, start)
+                })
+            })
+            .collect();
         world.ether.begin_tick(0);
         Ok(world)
     }
@@ -252,7 +267,7 @@ impl World {
     pub fn tick_for(&self, p: u8) -> Tick<'_> {
         let i = usize::from(p);
         let sensors = match &self.bodies[i] {
-            Some(body) => self.sense(body, self.vitals[i].as_ref()),
+            Some(body) => self.sense(body, self.vitals[i].as_ref(), self.instruments.get(i).and_then(Option::as_ref)),
             None => SensorFrame {
                 pose: self.brief.lander,
                 lander: self.brief.lander,
@@ -291,7 +306,7 @@ impl World {
         }
     }
 
-    fn sense(&self, body: &Body, vitals: Option<&Vitals>) -> SensorFrame {
+    fn sense(&self, body: &Body, vitals: Option<&Vitals>, inst: Option<&Instruments>) -> SensorFrame {
         let range = self.config.rover.goal_camera_range_m;
         let goal = self
             .zone
@@ -316,6 +331,11 @@ impl World {
             carrying: body.carrying,
             goal,
             blocked: body.blocked_ticks > 0,
+            odometry: inst.map_or_else(Pose::default, Instruments::odometry_pose),
+            accel_mps2: inst.map_or([0.0; 3], |m| m.imu_now.accel_mps2.map(|a| a as f32)),
+            yaw_rate_radps: inst.map_or(0.0, |m| m.imu_now.yaw_rate_radps as f32),
+            sun_heading_rad: inst.and_then(|m| m.sun_heading_rad.map(|h| h as f32)),
+            beacons: inst.map_or([None; 4], Instruments::beacon_fixes),
             daylight: self.daylight,
         }
     }
@@ -405,10 +425,10 @@ impl World {
                     kind: ObjectKind::Cache,
                 });
             }
-            for &(bx, by) in &self.beacons {
+            for b in &self.beacons {
                 self.scene_objects.push(SceneObject {
-                    x_m: bx,
-                    y_m: by,
+                    x_m: b.x_m,
+                    y_m: b.y_m,
                     radius_m: 0.03,
                     height_m: 0.8,
                     shade: 250,
@@ -512,9 +532,28 @@ impl World {
             // Forced sleep at night, and no motion without charge.
             let asleep = !self.daylight;
             let drive = if asleep || !vitals.has_charge() { DriveCommand::default() } else { drive_cmd };
+            let (distance0, heading0) = (body.distance_m, body.heading_rad);
             if let Some(cause) = body.drive(self.tick, drive, &self.terrain, self.mobility, dt) {
                 self.mark_gone(i as u8, cause);
                 continue;
+            }
+            if let Some(inst) = self.instruments[i].as_mut() {
+                let mut turned = body.heading_rad - heading0;
+                if turned > std::f64::consts::PI {
+                    turned -= std::f64::consts::TAU;
+                } else if turned < -std::f64::consts::PI {
+                    turned += std::f64::consts::TAU;
+                }
+                let motion = Motion {
+                    x_m: body.x_m,
+                    y_m: body.y_m,
+                    heading_rad: body.heading_rad,
+                    moved_m: (body.distance_m - distance0) * f64::from(drive.speed_mps).signum(),
+                    turned_rad: turned,
+                    slip: body.slip,
+                    speed_mps: body.speed_mps,
+                };
+                inst.step(dt, &motion, &self.terrain, &self.sun_now, &self.beacons);
             }
             let air_c = self.air.celsius(&self.sun_now);
             let step = vitals.step(dt, &self.sun_now, air_c, asleep, body.speed_mps);
@@ -610,7 +649,7 @@ impl World {
                         && (c.x_m - x).hypot(c.y_m - y) <= self.config.rover.goal_camera_range_m
                 });
                 if let Some(k) = near {
-                    self.beacons.push((x, y));
+                    self.beacons.push(Beacon { id: k as u8, x_m: x, y_m: y });
                     self.world_event(EventKind::BeaconDeployed { cache: k as u8, x_m: round_cm(x), y_m: round_cm(y) });
                 }
             }
