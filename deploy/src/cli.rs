@@ -82,6 +82,10 @@ pub struct RunArgs {
     /// cut (modem silent), flood (modem saturates its link with junk). NAME: a process or a role.
     #[arg(long = "fault", value_name = "KIND:NAME@TIME[..TIME]")]
     pub faults: Vec<protocol::fault::Fault>,
+    /// Hold tick 0 until N outside zenoh subscribers to bismarc/<mission-id>/radio/** are connected
+    /// (see zenoh.json in the run folder), then mirror every frame losslessly.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub wait_subscribers: usize,
     /// Shorthand for --fault kill:NAME@TIME (repeatable).
     #[arg(long = "kill", value_name = "NAME@TIME", value_parser = parse_kill)]
     pub kills: Vec<protocol::fault::Fault>,

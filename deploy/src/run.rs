@@ -72,6 +72,10 @@ pub fn run_processes(
     for f in args.all_faults() {
         lander_args.extend(["--fault".to_owned(), f.to_string()]);
     }
+    if args.wait_subscribers > 0 {
+        lander_args.extend(["--wait-subscribers".to_owned(), args.wait_subscribers.to_string()]);
+        eprintln!("bismarc: waiting for {} zenoh subscriber(s) to bismarc/{mission_id}/radio/** before tick 0 (locators in {})", args.wait_subscribers, run_dir.join("zenoh.json").display());
+    }
     let stderr = std::fs::File::create(run_dir.join("logs").join("lander.stderr"))?;
     let lander_bin = bin_dir().join("bismarc-lander");
     let child = Command::new(&lander_bin)

@@ -41,6 +41,8 @@ pub struct LanderOptions {
     pub bin_dir: PathBuf,
     /// Injected faults (`kill`/`hang` done here, `cut`/`flood` by the world).
     pub faults: Vec<protocol::fault::Fault>,
+    /// Outside subscribers to the radio mirror the world waits for before tick 0.
+    pub wait_subscribers: usize,
 }
 
 /// The world's summary file in the run folder.
@@ -259,6 +261,9 @@ fn deploy(
     let mut world_args = vec!["--seed".to_owned(), options.seed.to_string()];
     for f in &options.faults {
         world_args.extend(["--fault".to_owned(), f.to_string()]);
+    }
+    if options.wait_subscribers > 0 {
+        world_args.extend(["--wait-subscribers".to_owned(), options.wait_subscribers.to_string()]);
     }
     if let Some(p) = options.pace {
         world_args.extend(["--pace".to_owned(), p.to_string()]);

@@ -26,6 +26,9 @@ struct Args {
     /// Injected fault KIND:NAME@TIME[..TIME] (repeatable).
     #[arg(long = "fault")]
     faults: Vec<protocol::fault::Fault>,
+    /// Outside subscribers to the radio mirror to wait for before tick 0.
+    #[arg(long, default_value_t = 0)]
+    wait_subscribers: usize,
 }
 
 fn main() -> ExitCode {
@@ -52,7 +55,14 @@ fn main() -> ExitCode {
         args.bin_dir.clone().or_else(|| std::env::current_exe().ok()?.parent().map(PathBuf::from)).unwrap_or_default();
     let span = tracing::info_span!("lander", mission = %args.common.mission_id, rover = "lander", role = "lander");
     let _enter = span.enter();
-    let options = LanderOptions { common: args.common, seed: args.seed, pace: args.pace, bin_dir, faults: args.faults };
+    let options = LanderOptions {
+        common: args.common,
+        seed: args.seed,
+        pace: args.pace,
+        bin_dir,
+        faults: args.faults,
+        wait_subscribers: args.wait_subscribers,
+    };
     match run_lander(&options, &config, &shutdown) {
         Ok(report) => {
             tracing::info!(outcome = report.outcome.as_str(), "mission over");

@@ -39,6 +39,9 @@ struct Args {
     /// Bench: no lander station in the lockstep.
     #[arg(long, hide = true)]
     no_station: bool,
+    /// Hold tick 0 until this many outside zenoh sessions subscribe to the radio mirror; then mirror losslessly.
+    #[arg(long, default_value_t = 0)]
+    wait_subscribers: usize,
     /// Injected fault KIND:NAME@TIME[..TIME] (repeatable); the world does `cut` and `flood`.
     #[arg(long = "fault")]
     faults: Vec<protocol::fault::Fault>,
@@ -92,7 +95,17 @@ fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyho
         faults: args.faults.clone(),
     };
     let mut world = World::new(config, participants, options)?;
-    let mut mirror = ZenohMirror::new(&session, &names, &senders).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut mirror =
+        ZenohMirror::new(&session, &names, &senders, args.wait_subscribers > 0).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if args.wait_subscribers > 0 {
+        // The fleet's own sessions: the lander and every rover connect to the world.
+        let fleet = senders.len();
+        let deadline_note = "see zenoh.json in the run folder for where to connect";
+        tracing::info!(wanted = args.wait_subscribers, "{deadline_note}");
+        if !world::mirror::wait_for_observers(&session, &mirror, args.wait_subscribers, fleet, shutdown) {
+            tracing::warn!("stopped while waiting for observers");
+        }
+    }
     let events_path = run_dir.join("events.jsonl");
     let mut events = std::io::BufWriter::new(
         std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?,
