@@ -55,7 +55,7 @@ pub fn wait_for_observers(
     fleet_peers: usize,
     stop: &std::sync::atomic::AtomicBool,
 ) -> bool {
-    let mut last_note = std::time::Instant::now() - std::time::Duration::from_secs(10);
+    let mut last_note: Option<std::time::Instant> = None;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let peers = session.info().peers_zid().wait().count();
         let outside = peers.saturating_sub(fleet_peers);
@@ -63,9 +63,9 @@ pub fn wait_for_observers(
             tracing::info!(outside, "observers connected: starting");
             return true;
         }
-        if last_note.elapsed() > std::time::Duration::from_secs(5) {
+        if last_note.is_none_or(|t| t.elapsed() > std::time::Duration::from_secs(5)) {
             tracing::info!(outside, wanted = n, "holding tick 0 until outside subscribers to the radio mirror connect");
-            last_note = std::time::Instant::now();
+            last_note = Some(std::time::Instant::now());
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
