@@ -57,7 +57,7 @@ pub fn run(args: &ViewArgs) -> ExitCode {
             shade: 220,
             kind: ObjectKind::Lander,
         });
-        let mut cams = Cameras::default();
+        let mut cams = Cameras::new(&config.rover);
         cams.render(world.terrain(), x, y, heading_deg.to_radians(), &objects);
         let canvas = compose(&cams, x, y, heading_deg);
         let file = std::fs::File::create(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;

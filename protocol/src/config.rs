@@ -146,6 +146,10 @@ pub struct RoverSection {
     pub beacon_period_s: f64,
     /// Slope past which a rover tips over and is lost, degrees.
     pub tip_over_slope_deg: f64,
+    /// Horizontal field of view of each stereo camera, degrees (< 180: a pinhole camera).
+    pub camera_fov_deg: f64,
+    /// Horizontal field of view of the goal camera, degrees.
+    pub goal_camera_fov_deg: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -204,7 +208,14 @@ impl Default for RadioSection {
 
 impl Default for RoverSection {
     fn default() -> Self {
-        Self { top_speed_mps: 0.30, goal_camera_range_m: 10.0, beacon_period_s: 10.0, tip_over_slope_deg: 35.0 }
+        Self {
+            top_speed_mps: 0.30,
+            goal_camera_range_m: 10.0,
+            beacon_period_s: 10.0,
+            tip_over_slope_deg: 35.0,
+            camera_fov_deg: 130.0,
+            goal_camera_fov_deg: 20.0,
+        }
     }
 }
 
@@ -366,6 +377,23 @@ impl MissionConfig {
         }
         if !(self.rover.top_speed_mps > 0.0 && self.rover.top_speed_mps <= 2.0) {
             return Err(bad("rover.top_speed_mps", format!("must be in (0, 2], found {}", self.rover.top_speed_mps)));
+        }
+        for (field, fov) in [
+            ("rover.camera_fov_deg", self.rover.camera_fov_deg),
+            ("rover.goal_camera_fov_deg", self.rover.goal_camera_fov_deg),
+        ] {
+            if !(fov > 1.0 && fov < 180.0) {
+                return Err(bad(
+                    field,
+                    format!("must be in (1, 180) degrees (a pinhole camera sees less than a half-space), found {fov}"),
+                ));
+            }
+        }
+        if !(self.rover.tip_over_slope_deg > 0.0 && self.rover.tip_over_slope_deg < 90.0) {
+            return Err(bad(
+                "rover.tip_over_slope_deg",
+                format!("must be in (0, 90), found {}", self.rover.tip_over_slope_deg),
+            ));
         }
         if !(self.rover.beacon_period_s > 0.0) {
             return Err(bad("rover.beacon_period_s", "must be > 0".into()));

@@ -77,10 +77,10 @@ impl Scene for WorldScene<'_> {
     }
 
     fn ground_line(&self, x_m: f64, y_m: f64, step_x_m: f64, step_y_m: f64, heights_m: &mut [f64], shades: &mut [u8]) {
-        self.terrain.render_line(x_m, y_m, step_x_m, step_y_m, heights_m);
-        for (i, (s, h)) in shades.iter_mut().zip(heights_m.iter()).enumerate() {
-            let rocky = self.terrain.rocky(x_m + i as f64 * step_x_m, y_m + i as f64 * step_y_m);
-            *s = shade(rocky, *h);
+        // The rocky flags land in `shades`, then become the shades.
+        self.terrain.render_line(x_m, y_m, step_x_m, step_y_m, heights_m, shades);
+        for (s, &h) in shades.iter_mut().zip(heights_m.iter()) {
+            *s = shade(*s != 0, h);
         }
     }
 
@@ -94,7 +94,9 @@ impl Scene for WorldScene<'_> {
 /// so that stereo matching has something to hold on to.
 fn shade(rocky: bool, height_m: f64) -> u8 {
     let base = if rocky { 105.0 } else { 150.0 };
-    let texture = ((height_m * 9.1).fract() - 0.5) * 36.0;
+    // The fractional part (`f64::fract` is a libm call without SSE4.1).
+    let scaled = height_m * 9.1;
+    let texture = ((scaled - scaled as i64 as f64) - 0.5) * 36.0;
     (base + texture).clamp(0.0, 255.0) as u8
 }
 
@@ -111,7 +113,15 @@ pub struct Cameras {
 
 impl Default for Cameras {
     fn default() -> Self {
-        let (stereo_model, goal_model) = (CameraModel::stereo(), CameraModel::goal());
+        Self::new(&protocol::config::RoverSection::default())
+    }
+}
+
+impl Cameras {
+    /// The cameras of a rover configured by `rover` (fields of view).
+    pub fn new(rover: &protocol::config::RoverSection) -> Self {
+        let stereo_model = CameraModel { hfov_rad: rover.camera_fov_deg.to_radians(), ..CameraModel::stereo() };
+        let goal_model = CameraModel { hfov_rad: rover.goal_camera_fov_deg.to_radians(), ..CameraModel::goal() };
         Self {
             stereo: Renderer::new(stereo_model),
             goal: Renderer::new(goal_model),
@@ -122,9 +132,7 @@ impl Default for Cameras {
             rocks: Vec::with_capacity(4096),
         }
     }
-}
 
-impl Cameras {
     /// Renders the stereo pair and the goal camera from a pose.
     pub fn render(&mut self, terrain: &Terrain, x_m: f64, y_m: f64, heading_rad: f64, others: &[SceneObject]) {
         let scene = WorldScene::around(terrain, x_m, y_m, heading_rad, others, &mut self.rocks);

@@ -456,7 +456,8 @@ impl World {
                 shade: 220,
                 kind: ObjectKind::Lander,
             });
-            let cams = self.cameras[i].get_or_insert_with(Box::default);
+            let rover_cfg = &self.config.rover;
+            let cams = self.cameras[i].get_or_insert_with(|| Box::new(Cameras::new(rover_cfg)));
             cams.render(&self.terrain, x, y, heading, &self.scene_objects);
             self.rendered[i] = true;
         }

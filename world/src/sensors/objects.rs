@@ -1,13 +1,12 @@
 //! The objects of one frame: fetched from the scene once for both cameras,
-//! placed in the frame of the pair's centre, kept only when in view, and
-//! binned by image column so a column tests only the few that may cross it.
+//! placed in the frame of the pair's centre, kept only when in view with the
+//! image columns they may cover; each camera then cuts every object by the
+//! columns it covers only (work in proportion to the columns covered) and
+//! sorts the hits by column, then by entry depth within a column.
 
 use super::camera::{CameraModel, ViewPose};
 use super::scene::{Scene, SceneObject};
 use super::shapes::{self, Basis, Hit, Optics, Placed, Shape, MIN_DEPTH_M};
-
-/// Image columns sharing one bin.
-const BIN_COLUMNS: usize = 8;
 
 /// An object in view, with the centre-camera columns it may cover (widened by the stereo shift).
 #[derive(Clone, Copy, Debug)]
@@ -22,27 +21,21 @@ struct InView {
 pub(super) struct ObjectIndex {
     fetched: Vec<SceneObject>,
     in_view: Vec<InView>,
-    /// `bin_start[b]..bin_start[b + 1]` indexes `bin_items` for bin b.
-    bin_start: Vec<usize>,
-    bin_fill: Vec<usize>,
-    bin_items: Vec<usize>,
+    /// One camera's hits in object order, with their columns, before sorting.
+    unsorted: Vec<(usize, Hit)>,
+    /// Per column: where its hits go while sorting.
+    fill: Vec<usize>,
 }
 
 impl ObjectIndex {
     pub(super) fn new(width: usize) -> Self {
-        let bins = width.div_ceil(BIN_COLUMNS);
-        Self {
-            fetched: Vec::new(),
-            in_view: Vec::new(),
-            bin_start: vec![0; bins + 1],
-            bin_fill: vec![0; bins],
-            bin_items: Vec::new(),
-        }
+        Self { fetched: Vec::new(), in_view: Vec::new(), unsorted: Vec::new(), fill: vec![0; width] }
     }
 
     /// Fetches and places the objects in view of a camera pair at `pose`, nearest first.
     pub(super) fn rebuild(&mut self, scene: &dyn Scene, pose: &ViewPose, camera_height_m: f64, model: &CameraModel) {
         let (sin, cos) = pose.heading_rad.sin_cos();
+        let focal_px = model.focal_px();
         self.fetched.clear();
         scene.objects_near(pose.x_m, pose.y_m, model.max_range_m, &mut self.fetched);
         self.in_view.clear();
@@ -51,10 +44,14 @@ impl ObjectIndex {
             let depth = dx * sin + dy * cos;
             let lateral = dx * cos - dy * sin;
             let reach = Shape::of(object.kind).bounding_radius(object.radius_m);
-            if depth + reach <= f64::from(MIN_DEPTH_M) || lateral.hypot(depth) - reach > model.max_range_m {
+            if depth + reach <= f64::from(MIN_DEPTH_M)
+                || (lateral * lateral + depth * depth).sqrt() - reach > model.max_range_m
+            {
                 continue;
             }
-            let Some((first_column, last_column)) = column_span(model, lateral, depth, reach) else { continue };
+            let Some((first_column, last_column)) = column_span(model, focal_px, lateral, depth, reach) else {
+                continue;
+            };
             let rise = camera_height_m - scene.ground_height_m(object.x_m, object.y_m);
             let placed = Placed::new(object, lateral, depth, rise);
             self.in_view.push(InView { placed, first_column, last_column });
@@ -62,84 +59,92 @@ impl ObjectIndex {
         self.in_view.sort_unstable_by(|a, b| {
             (a.placed.depth_m.total_cmp(&b.placed.depth_m)).then(a.placed.lateral_m.total_cmp(&b.placed.lateral_m))
         });
-        self.bin();
     }
 
-    fn bin(&mut self) {
-        let bins = self.bin_fill.len();
-        self.bin_start.fill(0);
-        for o in &self.in_view {
-            for b in o.first_column / BIN_COLUMNS..=o.last_column / BIN_COLUMNS {
-                self.bin_start[b + 1] += 1;
-            }
-        }
-        for b in 0..bins {
-            self.bin_start[b + 1] += self.bin_start[b];
-        }
-        self.bin_items.clear();
-        self.bin_items.resize(self.bin_start[bins], 0);
-        self.bin_fill.copy_from_slice(&self.bin_start[..bins]);
-        for (i, o) in self.in_view.iter().enumerate() {
-            for b in o.first_column / BIN_COLUMNS..=o.last_column / BIN_COLUMNS {
-                self.bin_items[self.bin_fill[b]] = i;
-                self.bin_fill[b] += 1;
-            }
-        }
-    }
-
-    /// Appends to `hits` the objects image column `u` (tangent `t`) of the camera
-    /// `offset_m` to the right of the pair's centre cuts, nearest entry first.
-    pub(super) fn append_hits(
-        &self,
-        u: usize,
-        t: f32,
+    /// Fills `hits` with the objects the columns (tangents `tangents`) of the
+    /// camera `offset_m` to the right of the pair's centre cut, column by
+    /// column, nearest entry first within a column; `hit_ends[u]` is where
+    /// column u's hits end (they start at the previous column's end).
+    pub(super) fn hits(
+        &mut self,
+        tangents: &[f32],
         offset_m: f32,
         basis: &Basis,
         optics: &Optics,
         hits: &mut Vec<Hit>,
+        hit_ends: &mut [usize],
     ) {
-        let start = hits.len();
-        let bin = u / BIN_COLUMNS;
-        for &i in &self.bin_items[self.bin_start[bin]..self.bin_start[bin + 1]] {
-            let o = &self.in_view[i];
-            if !(o.first_column..=o.last_column).contains(&u) {
-                continue;
+        self.unsorted.clear();
+        hit_ends.fill(0);
+        for o in &self.in_view {
+            for (u, &t) in tangents.iter().enumerate().take(o.last_column + 1).skip(o.first_column) {
+                if let Some(hit) = shapes::hit(&o.placed, offset_m, t, basis, optics) {
+                    self.unsorted.push((u, hit));
+                    hit_ends[u] += 1;
+                }
             }
-            if let Some(hit) = shapes::hit(&o.placed, offset_m, t, basis, optics) {
-                let at = start + hits[start..].partition_point(|h| h.depth_m <= hit.depth_m);
-                hits.insert(at, hit);
-            }
+        }
+        // Counting sort by column (stable: object order within a column), then by depth.
+        let mut end = 0;
+        for (fill, count) in self.fill.iter_mut().zip(hit_ends.iter_mut()) {
+            *fill = end;
+            end += *count;
+            *count = end;
+        }
+        hits.clear();
+        hits.resize(end, Hit::default());
+        for &(u, hit) in &self.unsorted {
+            hits[self.fill[u]] = hit;
+            self.fill[u] += 1;
+        }
+        let mut start = 0;
+        for &end in hit_ends.iter() {
+            insertion_sort_by_depth(&mut hits[start..end]);
+            start = end;
         }
     }
 
     /// Addresses of the buffers, to check that a frame does not reallocate them.
     #[cfg(test)]
     pub(super) fn buffers(&self) -> [usize; 3] {
-        [self.fetched.as_ptr() as usize, self.in_view.as_ptr() as usize, self.bin_items.as_ptr() as usize]
+        [self.fetched.as_ptr() as usize, self.in_view.as_ptr() as usize, self.unsorted.as_ptr() as usize]
     }
 }
 
-/// Centre-camera columns a footprint of bounding radius `reach` at (`lateral`,
+/// Sorts a column's few hits by entry depth, stably (equal depths keep their order).
+fn insertion_sort_by_depth(hits: &mut [Hit]) {
+    for i in 1..hits.len() {
+        let mut j = i;
+        while j > 0 && hits[j - 1].depth_m > hits[j].depth_m {
+            hits.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+/// Centre-camera columns (focal length `f` pixels) a footprint of bounding radius `reach` at (`lateral`,
 /// `depth`) may cover, widened by the stereo shift; `None` when out of view.
-fn column_span(model: &CameraModel, lateral: f64, depth: f64, reach: f64) -> Option<(usize, usize)> {
+fn column_span(model: &CameraModel, f: f64, lateral: f64, depth: f64, reach: f64) -> Option<(usize, usize)> {
     let width = model.width;
     let near = depth - reach;
     if near <= 0.05 {
         return Some((0, width - 1));
     }
-    let f = model.focal_px();
     let half = width as f64 / 2.0;
-    let bearing = lateral.atan2(depth);
-    let spread = (reach / lateral.hypot(depth)).min(1.0).asin();
+    // The tangents from the optical centre to the circle, as lateral over depth
+    // (depth exceeds the radius here, so both lie ahead): (XZ ∓ r√(d² − r²)) / (Z² − r²).
+    let (d2, r2) = (lateral * lateral + depth * depth, reach * reach);
+    let (centre, spread) = (lateral * depth, reach * (d2 - r2).max(0.0).sqrt());
     let stereo = 0.5 * model.baseline_m * f / near + 1.0;
-    let edge = std::f64::consts::FRAC_PI_2 - 1e-3;
-    let lo = if bearing - spread <= -edge { f64::NEG_INFINITY } else { half + f * (bearing - spread).tan() - stereo };
-    let hi = if bearing + spread >= edge { f64::INFINITY } else { half + f * (bearing + spread).tan() + stereo };
+    let lo = half + f * (centre - spread) / (depth * depth - r2) - stereo;
+    let hi = half + f * (centre + spread) / (depth * depth - r2) + stereo;
     if hi < 0.0 || lo > width as f64 {
         return None;
     }
-    let lo = (lo - 0.5).floor().max(0.0) as usize;
-    let hi = ((hi - 0.5).ceil().max(0.0) as usize).min(width - 1);
+    // ⌊lo − ½⌋ and ⌈hi − ½⌉ clamped to the image (without libm's floor and ceil).
+    let lo = (lo - 0.5).max(0.0) as usize;
+    let hi_row = (hi - 0.5).max(0.0);
+    let hi = (hi_row as usize + usize::from((hi_row as usize as f64) < hi_row)).min(width - 1);
     (lo <= hi).then_some((lo, hi))
 }
 
@@ -177,13 +182,12 @@ mod tests {
         let mut index = ObjectIndex::new(model.width);
         index.rebuild(&scene, &ViewPose::level(100.0, 100.0, 0.0), 0.3, &model);
         let optics = Optics { focal_px: model.focal_px() as f32, horizon_row: 50.0, haze_half_m: 40.0 };
-        let mut hits = Vec::new();
-        index.append_hits(127, -0.5 / optics.focal_px, 0.0, &Basis::from_heading(0.0), &optics, &mut hits);
-        let depths: Vec<f32> = hits.iter().map(|h| h.depth_m).collect();
+        let (mut hits, mut ends) = (Vec::new(), vec![0; model.width]);
+        let tangents: Vec<f32> = (0..model.width).map(|u| (u as f32 + 0.5 - 128.0) / optics.focal_px).collect();
+        index.hits(&tangents, 0.0, &Basis::from_heading(0.0), &optics, &mut hits, &mut ends);
+        assert_eq!(ends[0], 0, "nothing in the first column");
+        let depths: Vec<f32> = hits[ends[126]..ends[127]].iter().map(|h| h.depth_m).collect();
         assert_eq!(depths.len(), 2);
         assert!((depths[0] - 3.8).abs() < 0.03 && (depths[1] - 9.8).abs() < 0.03, "{depths:?}");
-        hits.clear();
-        index.append_hits(0, -2.0, 0.0, &Basis::from_heading(0.0), &optics, &mut hits);
-        assert!(hits.is_empty());
     }
 }

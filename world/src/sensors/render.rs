@@ -293,11 +293,7 @@ impl Renderer {
             };
         }
         let height = self.model.height;
-        self.hits.clear();
-        for (u, end) in self.hit_ends.iter_mut().enumerate() {
-            self.objects.append_hits(u, self.tangents[u], offset_m, &frame.basis, &frame.optics, &mut self.hits);
-            *end = self.hits.len();
-        }
+        self.objects.hits(&self.tangents, offset_m, &frame.basis, &frame.optics, &mut self.hits, &mut self.hit_ends);
         self.columns_state.reset(height, &self.hits, &self.hit_ends);
         let ground = Ground {
             rows: &self.rows,

@@ -101,7 +101,7 @@ impl Optics {
 /// One object as one column sees it. Rows are continuous; the shape covers
 /// rows from `top_row` down to the ground; above `face_row` it shows its top
 /// face, below it its side, shaded from `side_shade` to `base_shade` at `base_row`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Hit {
     pub depth_m: f32,
     pub top_row: f32,

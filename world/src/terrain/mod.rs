@@ -18,6 +18,7 @@ mod heightfield;
 mod hillshade;
 mod noise;
 mod patches;
+mod render_grid;
 mod rocks;
 pub mod roughness;
 mod tiles;
@@ -41,6 +42,7 @@ use features::Landforms;
 use heightfield::Grid;
 use noise::{stream_rng, Stream};
 use patches::RockyMap;
+use render_grid::RenderGrid;
 use rocks::RockModel;
 use tiles::{tile_of, RockTile, TileCache, CACHE_TILES, TILE_M};
 
@@ -64,19 +66,17 @@ pub enum TerrainError {
     Export { file: String, message: String },
 }
 
-/// Levels of the render grid: 1, 2, 4, 8 and 16 m cells on the default zone.
-const RENDER_LEVELS: usize = 5;
-
 /// The zone's ground. Send + Sync; queries take `&self`.
 pub struct Terrain {
     size_m: f64,
     base: Grid,
     craters: CraterField,
-    /// The base grid with the craters baked into its nodes, and coarser
-    /// levels of it: what cameras see (one bilinear lookup a sample, at the
-    /// level whose cells match the spacing of the samples, so distant rings
-    /// read small, cache-friendly grids; the physics uses the exact sum).
-    render: Vec<Grid>,
+    /// The base grid with the craters baked into its nodes, coarser levels
+    /// of it, and the rocky patches: what cameras see (one bilinear lookup a
+    /// sample, at the level whose cells match the spacing of the samples, so
+    /// distant rings read small, cache-friendly grids; the physics uses the
+    /// exact sum).
+    render: RenderGrid,
     patches: RockyMap,
     rocks: RockModel,
     tiles: TileCache,
@@ -115,17 +115,14 @@ impl Terrain {
         let craters = CraterField::new(craters, size);
         let mut fine = base.clone();
         fine.add(|x, y| craters.height_m(x, y));
-        let mut render = vec![fine];
-        while render.len() < RENDER_LEVELS {
-            let coarser = render[render.len() - 1].halved();
-            render.push(coarser);
-        }
+        let patches = RockyMap::generate(cfg.seed, size, cell, cfg.rocky_fraction);
+        let render = RenderGrid::new(fine, size, cell, |x, y| patches.rocky(x, y));
         let mut terrain = Self {
             size_m: size,
             craters,
             render,
             base,
-            patches: RockyMap::generate(cfg.seed, size, cell, cfg.rocky_fraction),
+            patches,
             rocks: RockModel::new(cfg.seed, size, cfg.rock_k, cfg.rocky_fraction),
             tiles: TileCache::default(),
             tiles_per_side: (size / TILE_M).ceil() as i64,
@@ -152,16 +149,20 @@ impl Terrain {
         self.base.sample(x_m, y_m) + self.craters.height_m(x_m, y_m)
     }
 
-    /// Ground heights (craters in, rocks out) at the evenly spaced points
-    /// (x + i·step_x, y + i·step_y) of a line, from the render grid: a few
-    /// nanoseconds a point, for the cameras' inner loop.
-    pub fn render_line(&self, x_m: f64, y_m: f64, step_x_m: f64, step_y_m: f64, heights_m: &mut [f64]) {
-        let step = step_x_m.hypot(step_y_m);
-        let level = self.render.iter().rposition(|g| g.cell_m <= step.max(1e-9)).unwrap_or(0);
-        let grid = &self.render[level];
-        for (i, h) in heights_m.iter_mut().enumerate() {
-            *h = grid.sample(x_m + i as f64 * step_x_m, y_m + i as f64 * step_y_m);
-        }
+    /// Ground heights (craters in, rocks out) and rocky flags (1 where
+    /// [`Self::rocky`], else 0) at the evenly spaced points (x + i·step_x,
+    /// y + i·step_y) of a line, i = 0..heights_m.len(), from the render grid:
+    /// a few nanoseconds a point, for the cameras' inner loop.
+    pub fn render_line(
+        &self,
+        x_m: f64,
+        y_m: f64,
+        step_x_m: f64,
+        step_y_m: f64,
+        heights_m: &mut [f64],
+        rocky: &mut [u8],
+    ) {
+        self.render.line(x_m, y_m, step_x_m, step_y_m, heights_m, rocky);
     }
 
     /// Ground height including any rock standing there (full 5 cm detail).
