@@ -14,7 +14,8 @@ fn frames(seed: u64, ticks: u64) -> Vec<Vec<u8>> {
     "1997-07-04T20:40:40Z".clone_into(&mut config.site.start_utc);
     let participants = config.participants();
     let n = participants.len();
-    let mut world = World::new(&config, participants, WorldOptions { seed, ..WorldOptions::default() }).expect("a world");
+    let mut world =
+        World::new(&config, participants, WorldOptions { seed, ..WorldOptions::default() }).expect("a world");
     let mut out = Vec::new();
     let mut buf = Vec::new();
     for t in 0..ticks {
