@@ -30,6 +30,21 @@ pub fn load_file(file: Option<&Path>) -> Result<(MissionConfig, String), ConfigE
     })
 }
 
+/// The config of `file` and a world of mission `seed` on it, for the
+/// commands that only look (`terrain`, `view`); bad input is printed and
+/// becomes exit code 2.
+pub fn world_for(file: Option<&Path>, seed: u64) -> Result<(MissionConfig, world::World), std::process::ExitCode> {
+    let bad = |e: &dyn std::fmt::Display| {
+        eprintln!("bismarc: {e}");
+        std::process::ExitCode::from(2)
+    };
+    let (config, _) = load_file(file).map_err(|e| bad(&e))?;
+    let options = world::WorldOptions { seed, ..world::WorldOptions::default() };
+    // A bad DEM or an out-of-range field is bad input too, named.
+    let world = world::World::new(&config, config.participants(), options).map_err(|e| bad(&e))?;
+    Ok((config, world))
+}
+
 pub fn load(args: &RunArgs) -> Result<MissionConfig, ConfigError> {
     let (mut config, file) = load_file(args.config.as_deref())?;
     if let Some(n) = args.scouts {

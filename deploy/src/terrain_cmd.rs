@@ -7,29 +7,16 @@ use std::process::ExitCode;
 use anyhow::Context;
 
 use world::terrain::export;
-use world::{World, WorldOptions};
 
 use crate::cli::TerrainArgs;
 use crate::fleet_config;
 
 pub fn run(args: &TerrainArgs) -> ExitCode {
-    let config = match fleet_config::load_file(args.config.as_deref()) {
-        Ok((c, _)) => c,
-        Err(e) => {
-            eprintln!("bismarc: {e}");
-            return ExitCode::from(2);
-        }
-    };
     let started = std::time::Instant::now();
-    let world =
-        match World::new(&config, config.participants(), WorldOptions { seed: args.seed, ..WorldOptions::default() }) {
-            Ok(w) => w,
-            Err(e) => {
-                // A bad DEM or an out-of-range field: bad input, named.
-                eprintln!("bismarc: {e}");
-                return ExitCode::from(2);
-            }
-        };
+    let (config, world) = match fleet_config::world_for(args.config.as_deref(), args.seed) {
+        Ok(cw) => cw,
+        Err(code) => return code,
+    };
     let result = (|| -> anyhow::Result<()> {
         if let Some(out) = &args.out {
             let file = std::fs::File::create(out).with_context(|| format!("cannot create {}", out.display()))?;

@@ -6,29 +6,16 @@ use std::process::ExitCode;
 use anyhow::Context;
 
 use world::plot::Canvas;
-use world::sensors::{ObjectKind, SceneObject};
 use world::view::Cameras;
-use world::{World, WorldOptions};
 
 use crate::cli::ViewArgs;
 use crate::fleet_config;
 
 pub fn run(args: &ViewArgs) -> ExitCode {
-    let config = match fleet_config::load_file(args.config.as_deref()) {
-        Ok((c, _)) => c,
-        Err(e) => {
-            eprintln!("bismarc: {e}");
-            return ExitCode::from(2);
-        }
+    let (config, world) = match fleet_config::world_for(args.config.as_deref(), args.seed) {
+        Ok(cw) => cw,
+        Err(code) => return code,
     };
-    let world =
-        match World::new(&config, config.participants(), WorldOptions { seed: args.seed, ..WorldOptions::default() }) {
-            Ok(w) => w,
-            Err(e) => {
-                eprintln!("bismarc: {e}");
-                return ExitCode::from(2);
-            }
-        };
     let [x, y, heading_deg] = args.at;
     let size = world.terrain().size_m();
     if !(0.0..=size).contains(&x) || !(0.0..=size).contains(&y) {
@@ -36,27 +23,8 @@ pub fn run(args: &ViewArgs) -> ExitCode {
         return ExitCode::from(2);
     }
     let result = (|| -> anyhow::Result<()> {
-        let zone = world.zone();
-        let mut objects: Vec<SceneObject> = zone
-            .caches
-            .iter()
-            .map(|c| SceneObject {
-                x_m: c.x_m,
-                y_m: c.y_m,
-                radius_m: 0.15,
-                height_m: 0.3,
-                shade: 235,
-                kind: ObjectKind::Cache,
-            })
-            .collect();
-        objects.push(SceneObject {
-            x_m: zone.lander_x_m,
-            y_m: zone.lander_y_m,
-            radius_m: 1.0,
-            height_m: 1.0,
-            shade: 220,
-            kind: ObjectKind::Lander,
-        });
+        let mut objects = Vec::new();
+        world.objects_in_view(None, &mut objects);
         let mut cams = Cameras::new(&config.rover);
         cams.render(world.terrain(), x, y, heading_deg.to_radians(), &objects);
         let canvas = compose(&cams, x, y, heading_deg);

@@ -414,53 +414,34 @@ impl World {
                 continue;
             }
             let (x, y, heading) = (body.x_m, body.y_m, body.heading_rad);
-            self.scene_objects.clear();
-            for c in self.zone.caches.iter().filter(|c| c.state == CacheState::Lying) {
-                self.scene_objects.push(SceneObject {
-                    x_m: c.x_m,
-                    y_m: c.y_m,
-                    radius_m: 0.15,
-                    height_m: 0.3,
-                    shade: 235,
-                    kind: ObjectKind::Cache,
-                });
-            }
-            for b in &self.beacons {
-                self.scene_objects.push(SceneObject {
-                    x_m: b.x_m,
-                    y_m: b.y_m,
-                    radius_m: 0.03,
-                    height_m: 0.8,
-                    shade: 250,
-                    kind: ObjectKind::Beacon,
-                });
-            }
-            for (k, other) in self.bodies.iter().enumerate() {
-                if let Some(o) = other.as_ref().filter(|_| k != i) {
-                    self.scene_objects.push(SceneObject {
-                        x_m: o.x_m,
-                        y_m: o.y_m,
-                        radius_m: 0.3,
-                        height_m: 0.35,
-                        shade: 200,
-                        kind: ObjectKind::Rover,
-                    });
-                }
-            }
-            let (lx, ly) = (self.zone.lander_x_m, self.zone.lander_y_m);
-            self.scene_objects.push(SceneObject {
-                x_m: lx,
-                y_m: ly,
-                radius_m: 1.0,
-                height_m: 1.0,
-                shade: 220,
-                kind: ObjectKind::Lander,
-            });
+            let mut objects = std::mem::take(&mut self.scene_objects);
+            self.objects_in_view(Some(i), &mut objects);
+            self.scene_objects = objects;
             let rover_cfg = &self.config.rover;
             let cams = self.cameras[i].get_or_insert_with(|| Box::new(Cameras::new(rover_cfg)));
             cams.render(&self.terrain, x, y, heading, &self.scene_objects);
             self.rendered[i] = true;
         }
+    }
+
+    /// The objects a camera sees besides the terrain's rocks: lying caches,
+    /// beacons, the other rovers (not `viewer`) and the lander.
+    pub fn objects_in_view(&self, viewer: Option<usize>, out: &mut Vec<SceneObject>) {
+        let object =
+            |x_m, y_m, radius_m, height_m, shade, kind| SceneObject { x_m, y_m, radius_m, height_m, shade, kind };
+        out.clear();
+        for c in self.zone.caches.iter().filter(|c| c.state == CacheState::Lying) {
+            out.push(object(c.x_m, c.y_m, 0.15, 0.3, 235, ObjectKind::Cache));
+        }
+        for b in &self.beacons {
+            out.push(object(b.x_m, b.y_m, 0.03, 0.8, 250, ObjectKind::Beacon));
+        }
+        for (k, other) in self.bodies.iter().enumerate() {
+            if let Some(o) = other.as_ref().filter(|_| Some(k) != viewer) {
+                out.push(object(o.x_m, o.y_m, 0.3, 0.35, 200, ObjectKind::Rover));
+            }
+        }
+        out.push(object(self.zone.lander_x_m, self.zone.lander_y_m, 1.0, 1.0, 220, ObjectKind::Lander));
     }
 
     fn fault_active(&self, p: u8, kind: FaultKind) -> bool {
