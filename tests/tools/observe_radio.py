@@ -27,6 +27,8 @@ if info is None:
 conf = zenoh.Config()
 conf.insert_json5("mode", '"peer"')
 conf.insert_json5("scouting/multicast/enabled", "false")
+# No shared memory: the observer leaves with os._exit and must leave nothing in /dev/shm.
+conf.insert_json5("transport/shared_memory/enabled", "false")
 conf.insert_json5("connect/endpoints", json.dumps(info["locators"]))
 session = zenoh.open(conf)
 stamps = []

@@ -11,7 +11,7 @@ use protocol::event::{DeathCause, EventKind, MissionEvent, Outcome};
 use protocol::fault::FaultKind;
 use protocol::messages::{MessageClass, Pose};
 use protocol::names::Role;
-use protocol::report::{RoverFate, WorldSummary};
+
 use protocol::wire::{
     ArmAction, Brief, CacheHint, Command, DriveCommand, GoalSighting, Images, Notice, SensorFrame, Tick,
 };
@@ -21,7 +21,7 @@ use std::sync::Arc;
 use crate::body::{Body, Mobility};
 use crate::ether::Ether;
 use crate::instruments::{Instruments, Motion};
-use crate::sensors::{Beacon, ObjectKind, PlanarPose, SceneObject};
+use crate::sensors::{Beacon, PlanarPose, SceneObject};
 use crate::sol::{AirTemperature, SolError, Sun, SunState};
 use crate::terrain::{Terrain, TerrainError};
 use crate::view::Cameras;
@@ -119,6 +119,11 @@ pub struct World {
     faults: Vec<(u8, protocol::fault::Fault)>,
     ended: Option<Outcome>,
 }
+
+mod arm;
+mod faults;
+mod report;
+mod views;
 
 impl World {
     pub fn new(
@@ -404,75 +409,6 @@ impl World {
         }
     }
 
-    /// Renders the cameras of every rover that asked for images this tick;
-    /// they arrive in its next tick.
-    fn render_requested(&mut self) {
-        for i in 0..self.participants.len() {
-            self.rendered[i] = false;
-            let Some(body) = self.bodies[i].as_ref() else { continue };
-            if !self.staged[i].want_images || !body.alive() {
-                continue;
-            }
-            let (x, y, heading) = (body.x_m, body.y_m, body.heading_rad);
-            let mut objects = std::mem::take(&mut self.scene_objects);
-            self.objects_in_view(Some(i), &mut objects);
-            self.scene_objects = objects;
-            let rover_cfg = &self.config.rover;
-            let cams = self.cameras[i].get_or_insert_with(|| Box::new(Cameras::new(rover_cfg)));
-            cams.render(&self.terrain, x, y, heading, &self.scene_objects);
-            self.rendered[i] = true;
-        }
-    }
-
-    /// The objects a camera sees besides the terrain's rocks: lying caches,
-    /// beacons, the other rovers (not `viewer`) and the lander.
-    pub fn objects_in_view(&self, viewer: Option<usize>, out: &mut Vec<SceneObject>) {
-        let object =
-            |x_m, y_m, radius_m, height_m, shade, kind| SceneObject { x_m, y_m, radius_m, height_m, shade, kind };
-        out.clear();
-        for c in self.zone.caches.iter().filter(|c| c.state == CacheState::Lying) {
-            out.push(object(c.x_m, c.y_m, 0.15, 0.3, 235, ObjectKind::Cache));
-        }
-        for b in &self.beacons {
-            out.push(object(b.x_m, b.y_m, 0.03, 0.8, 250, ObjectKind::Beacon));
-        }
-        for (k, other) in self.bodies.iter().enumerate() {
-            if let Some(o) = other.as_ref().filter(|_| Some(k) != viewer) {
-                out.push(object(o.x_m, o.y_m, 0.3, 0.35, 200, ObjectKind::Rover));
-            }
-        }
-        out.push(object(self.zone.lander_x_m, self.zone.lander_y_m, 1.0, 1.0, 220, ObjectKind::Lander));
-    }
-
-    fn fault_active(&self, p: u8, kind: FaultKind) -> bool {
-        self.faults.iter().any(|(q, f)| *q == p && f.kind == kind && f.active_at(self.tick))
-    }
-
-    /// Puts a flooding modem's junk on the air: more than its link carries.
-    fn flood(&mut self) {
-        for k in 0..self.faults.len() {
-            let (p, f) = self.faults[k].clone();
-            if f.tick_starts(self.tick) && matches!(f.kind, FaultKind::Cut | FaultKind::Flood) {
-                let target = self.participants[usize::from(p)].name.clone();
-                let kind = f.kind.as_str().to_owned();
-                self.world_event(EventKind::FaultInjected { kind, target });
-            }
-            if f.kind == FaultKind::Flood && f.active_at(self.tick) && self.gone[usize::from(p)].is_none() {
-                let junk = [0xffu8; protocol::link::MAX_FRAME_DATA];
-                for _ in 0..FLOOD_FRAMES_PER_TICK {
-                    let frame = protocol::wire::RadioFrame {
-                        sender: p,
-                        seq: 0,
-                        class: MessageClass::Image,
-                        crc: 0,
-                        payload: &junk,
-                    };
-                    self.ether.offer(p, &frame);
-                }
-            }
-        }
-    }
-
     /// Participant `p` left the lockstep at this tick (its process died or hung).
     pub fn mark_gone(&mut self, p: u8, cause: DeathCause) {
         let i = usize::from(p);
@@ -587,57 +523,6 @@ impl World {
         self.ether.sent_this_tick()
     }
 
-    fn apply_arm(&mut self, i: usize, arm: ArmAction) {
-        let name = self.participants[i].name.clone();
-        let Some(body) = self.bodies[i].as_mut() else {
-            return;
-        };
-        match arm {
-            ArmAction::None => {}
-            ArmAction::PickUp if body.carrying.is_none() => {
-                let nearest = self
-                    .zone
-                    .caches
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| c.state == CacheState::Lying)
-                    .map(|(k, c)| (k, body.distance_to(c.x_m, c.y_m)))
-                    .filter(|(_, d)| *d <= PICK_UP_RANGE_M)
-                    .min_by(|a, b| a.1.total_cmp(&b.1));
-                if let Some((k, _)) = nearest {
-                    self.zone.caches[k].state = CacheState::Carried(i as u8);
-                    body.carrying = Some(k as u8);
-                    self.world_event(EventKind::CachePicked { cache: k as u8, rover: name });
-                }
-            }
-            ArmAction::PickUp => {}
-            ArmAction::Drop => {
-                let Some(k) = body.carrying.take() else {
-                    return;
-                };
-                let home = body.distance_to(self.zone.lander_x_m, self.zone.lander_y_m) <= HOME_RANGE_M;
-                let cache = &mut self.zone.caches[usize::from(k)];
-                if home {
-                    cache.state = CacheState::Returned;
-                    self.world_event(EventKind::CacheReturned { cache: k, rover: name });
-                } else {
-                    cache.state = CacheState::Lying;
-                }
-            }
-            ArmAction::DeployBeacon => {
-                let (x, y) = (body.x_m, body.y_m);
-                let near = self.zone.caches.iter().position(|c| {
-                    c.state == CacheState::Lying
-                        && (c.x_m - x).hypot(c.y_m - y) <= self.config.rover.goal_camera_range_m
-                });
-                if let Some(k) = near {
-                    self.beacons.push(Beacon { id: k as u8, x_m: x, y_m: y });
-                    self.world_event(EventKind::BeaconDeployed { cache: k as u8, x_m: round_cm(x), y_m: round_cm(y) });
-                }
-            }
-        }
-    }
-
     fn returned(&self) -> u32 {
         self.zone.caches.iter().filter(|c| c.state == CacheState::Returned).count() as u32
     }
@@ -681,40 +566,6 @@ impl World {
         let seq = self.seqs[source];
         self.seqs[source] += 1;
         self.events.push(MissionEvent::new(self.tick, name, seq, kind));
-    }
-
-    /// The world's account of the mission so far.
-    pub fn summary(&self, lockstep_wall_seconds: f64) -> WorldSummary {
-        let ticks = self.tick + 1;
-        let rovers = self
-            .participants
-            .iter()
-            .zip(&self.bodies)
-            .filter_map(|(p, b)| b.as_ref().map(|b| (p, b)))
-            .map(|(p, b)| RoverFate {
-                name: p.name.clone(),
-                role: p.role,
-                fate: if b.alive() { "alive" } else { "dead" }.to_owned(),
-                cause: b.death.map(|(_, c)| c),
-                died_at_s: b.death.map(|(t, _)| tick_to_seconds(t)),
-                distance_m: b.distance_m,
-            })
-            .collect();
-        WorldSummary {
-            outcome: self.ended.unwrap_or(Outcome::Interrupted),
-            caches_total: self.zone.caches.len() as u32,
-            caches_returned: self.returned(),
-            ticks,
-            sim_seconds: tick_to_seconds(ticks),
-            lockstep_wall_seconds,
-            rovers,
-            radio: self
-                .participants
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (p.name.clone(), self.ether.report(i as u8)))
-                .collect(),
-        }
     }
 
     /// What map.png draws: the zone, caches and every rover's path.

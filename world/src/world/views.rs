@@ -1,0 +1,49 @@
+//! What the world's cameras see: the objects in a rover's view, and the
+//! stereo pair and goal image rendered for the rovers that asked.
+
+use super::World;
+use crate::sensors::{ObjectKind, SceneObject};
+use crate::view::Cameras;
+use crate::zone::CacheState;
+
+impl World {
+    /// Renders the cameras of every rover that asked for images this tick;
+    /// they arrive in its next tick.
+    pub(super) fn render_requested(&mut self) {
+        for i in 0..self.participants.len() {
+            self.rendered[i] = false;
+            let Some(body) = self.bodies[i].as_ref() else { continue };
+            if !self.staged[i].want_images || !body.alive() {
+                continue;
+            }
+            let (x, y, heading) = (body.x_m, body.y_m, body.heading_rad);
+            let mut objects = std::mem::take(&mut self.scene_objects);
+            self.objects_in_view(Some(i), &mut objects);
+            self.scene_objects = objects;
+            let rover_cfg = &self.config.rover;
+            let cams = self.cameras[i].get_or_insert_with(|| Box::new(Cameras::new(rover_cfg)));
+            cams.render(&self.terrain, x, y, heading, &self.scene_objects);
+            self.rendered[i] = true;
+        }
+    }
+
+    /// The objects a camera sees besides the terrain's rocks: lying caches,
+    /// beacons, the other rovers (not `viewer`) and the lander.
+    pub fn objects_in_view(&self, viewer: Option<usize>, out: &mut Vec<SceneObject>) {
+        let object =
+            |x_m, y_m, radius_m, height_m, shade, kind| SceneObject { x_m, y_m, radius_m, height_m, shade, kind };
+        out.clear();
+        for c in self.zone.caches.iter().filter(|c| c.state == CacheState::Lying) {
+            out.push(object(c.x_m, c.y_m, 0.15, 0.3, 235, ObjectKind::Cache));
+        }
+        for b in &self.beacons {
+            out.push(object(b.x_m, b.y_m, 0.03, 0.8, 250, ObjectKind::Beacon));
+        }
+        for (k, other) in self.bodies.iter().enumerate() {
+            if let Some(o) = other.as_ref().filter(|_| Some(k) != viewer) {
+                out.push(object(o.x_m, o.y_m, 0.3, 0.35, 200, ObjectKind::Rover));
+            }
+        }
+        out.push(object(self.zone.lander_x_m, self.zone.lander_y_m, 1.0, 1.0, 220, ObjectKind::Lander));
+    }
+}
