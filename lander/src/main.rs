@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use lander::fleet::{run_lander, LanderOptions};
-use protocol::process::{init_tracing, shutdown_flag, CommonArgs};
+use protocol::process::{shutdown_flag, CommonArgs};
 
 /// The lander: deploys the world and the rovers, supervises them, writes report.json.
 #[derive(Debug, Parser)]
@@ -33,17 +33,10 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let config = match args.common.load_config() {
+    let config = match args.common.start("bismarc-lander", "lander") {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("bismarc-lander: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
-    if let Err(e) = init_tracing(&args.common.run_dir, "lander") {
-        eprintln!("bismarc-lander: cannot open the log: {e}");
-        return ExitCode::FAILURE;
-    }
     let shutdown = match shutdown_flag() {
         Ok(f) => f,
         Err(e) => {

@@ -54,6 +54,20 @@ impl CommonArgs {
         MissionNames::new(&self.mission_id)
     }
 
+    /// A child process's start: its configuration from the run folder (a bad
+    /// one is exit code 2) and its log under `logs/<process>.jsonl`.
+    pub fn start(&self, binary: &str, process: &str) -> Result<MissionConfig, std::process::ExitCode> {
+        let config = self.load_config().map_err(|e| {
+            eprintln!("{binary}: {e}");
+            std::process::ExitCode::from(2)
+        })?;
+        init_tracing(&self.run_dir, process).map_err(|e| {
+            eprintln!("{binary}: cannot open the log: {e}");
+            std::process::ExitCode::FAILURE
+        })?;
+        Ok(config)
+    }
+
     /// Reads the configuration the parent wrote into the run folder.
     pub fn load_config(&self) -> Result<MissionConfig, String> {
         let path = self.run_dir.join(CONFIG_FILE);

@@ -11,7 +11,7 @@ use clap::Parser;
 use zenoh::Wait;
 
 use protocol::config::MissionConfig;
-use protocol::process::{init_tracing, shutdown_flag, CommonArgs, TransportArg};
+use protocol::process::{shutdown_flag, CommonArgs, TransportArg};
 use protocol::transport::iceoryx::IceoryxTransport;
 use protocol::transport::zenoh::{self as zt, ZenohTransport};
 use world::mirror::ZenohMirror;
@@ -49,17 +49,10 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let config = match args.common.load_config() {
+    let config = match args.common.start("bismarc-world", "world") {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("bismarc-world: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
-    if let Err(e) = init_tracing(&args.common.run_dir, "world") {
-        eprintln!("bismarc-world: cannot open the log: {e}");
-        return ExitCode::FAILURE;
-    }
     let span = tracing::info_span!("world", mission = %args.common.mission_id, rover = "world", role = "world");
     let _enter = span.enter();
     match shutdown_flag().map_err(anyhow::Error::from).and_then(|s| run(&args, &config, &s)) {
