@@ -243,12 +243,21 @@ impl Participant for Station {
                 }
             }
         }
+        let radio_out = self.radio.frames(self.index);
+        // Nothing heard, said or done: the station sleeps until its next fault.
+        let quiet = tick.radio_in.is_empty()
+            && tick.notices.is_empty()
+            && radio_out.is_empty()
+            && self.events.is_empty()
+            && self.retire.is_empty();
+        let next_fault = self.faults.iter().map(|(_, f)| f.start_tick()).filter(|&t| t > tick.tick).min();
         Command {
             tick: tick.tick,
             participant: self.index,
-            radio_out: self.radio.frames(self.index),
+            radio_out,
             events: self.events.clone(),
             retire: self.retire.clone(),
+            asleep_until: quiet.then_some(next_fault.unwrap_or(u64::MAX)),
             ..Command::default()
         }
     }

@@ -36,6 +36,10 @@ pub struct MissionSection {
     pub cache_min_distance_m: f64,
     /// Simulated time after which the mission ends with outcome `timeout`.
     pub max_sim_time: String,
+    /// When every rover sleeps through the night and the radio is quiet, the
+    /// world steps the night without the participants (same outcome, fewer
+    /// lockstep round trips). Off: every night tick goes round the lockstep.
+    pub clock_jump: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -167,6 +171,7 @@ impl Default for MissionSection {
             cache_max_distance_m: 450.0,
             cache_min_distance_m: 50.0,
             max_sim_time: "7sol".to_owned(),
+            clock_jump: true,
         }
     }
 }

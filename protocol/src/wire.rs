@@ -228,6 +228,11 @@ pub struct Command<'a> {
     pub events: Vec<EventKind>,
     /// The participant has nothing left to do.
     pub done: bool,
+    /// Asleep: until this tick, or until sunrise if sooner, this participant
+    /// would answer every tick in which it hears nothing with this same
+    /// command and keep its state — so the world may jump the clock over
+    /// those ticks without changing the outcome (`mission.clock_jump`).
+    pub asleep_until: Option<u64>,
     /// Lander station only: participants to take out of the lockstep now,
     /// with why (an injected kill), so the death falls on the same tick in
     /// every layout of the processes.

@@ -305,6 +305,9 @@ impl Participant for Controller {
             self.task = if self.role == Role::Scout { self.next_search(0) } else { Task::Wait };
         }
         self.handle_radio(tick);
+        if !tick.sensors.daylight && self.brief.is_some() {
+            return self.sleep(tick.tick);
+        }
         self.consider_takeover(tick.tick);
         let (drive, arm) = self.decide(tick);
         let activity = self.activity();
@@ -327,6 +330,26 @@ impl Participant for Controller {
             events: self.events.clone(),
             done: activity == RoverActivity::Done,
             retire: Vec::new(),
+            asleep_until: None,
+        }
+    }
+}
+
+impl Controller {
+    /// Night: every rover sleeps (the world holds it still). Nothing is
+    /// sensed, decided or sent, and nothing changes inside, so the world may
+    /// jump the clock to sunrise.
+    fn sleep<'s>(&'s mut self, tick: u64) -> Command<'s> {
+        let radio_out = self.radio.frames(self.index);
+        let quiet = radio_out.is_empty() && self.events.is_empty();
+        Command {
+            tick,
+            participant: self.index,
+            radio_out,
+            events: self.events.clone(),
+            done: self.activity == RoverActivity::Done,
+            asleep_until: quiet.then_some(u64::MAX),
+            ..Command::default()
         }
     }
 }

@@ -57,6 +57,12 @@ impl Ether {
         }
     }
 
+    /// Nothing queued, on the air or due: the night may be skipped without
+    /// changing what anyone receives.
+    pub fn quiet(&self) -> bool {
+        self.in_flight.is_empty() && self.due.is_empty() && self.modems.iter().all(|m| m.queued_bytes() == 0)
+    }
+
     /// Moves the frames delivered at `tick` to the due list.
     pub fn begin_tick(&mut self, tick: u64) {
         self.due.clear();

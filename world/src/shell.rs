@@ -51,6 +51,8 @@ pub struct RunStats {
     pub ticks: u64,
     pub lockstep_wall: Duration,
     pub rejected: u64,
+    /// Night ticks the world stepped without the participants (the clock jump).
+    pub night_ticks_skipped: u64,
 }
 
 /// Runs the lockstep until the mission ends, the lander says stop, or `shutdown` is set.
@@ -80,68 +82,14 @@ pub fn run_world<T: Transport>(
     let mut gone: Vec<(u8, DeathCause)> = Vec::new();
     loop {
         let t = world.tick();
-        // Wake each rover as soon as its tick is written: it works while the next one is.
-        for p in 0..n as u8 {
-            awaiting[usize::from(p)] = world.in_lockstep(p);
-            if world.in_lockstep(p) {
-                send_tick(&mut outboxes[usize::from(p)], world, p)?;
-                outboxes[usize::from(p)].wake()?;
-            }
-        }
-        let wait_start = Instant::now();
-        let mut last_resend = wait_start;
-        let mut stop = false;
-        while awaiting.iter().any(|a| *a) {
-            if shutdown.load(Ordering::Relaxed) {
-                stop = true;
-                break;
-            }
-            inbox.recv(POLL, &mut |bytes| match wire::decode::<Upstream>(bytes) {
-                Ok(Upstream::Command(c)) => {
-                    let p = usize::from(c.participant);
-                    if c.tick == t && awaiting.get(p).copied().unwrap_or(false) {
-                        world.stage(c.participant, &c);
-                        awaiting[p] = false;
-                    }
-                }
-                Ok(Upstream::Gone { participant, cause }) => gone.push((participant, cause)),
-                Ok(Upstream::Stop) => stop = true,
-                Ok(Upstream::Hello { .. }) => {}
-                Err(e) => {
-                    stats.rejected += 1;
-                    tracing::warn!(tick = t, rejected = stats.rejected, error = %e, "rejected a malformed upstream message");
-                }
-            })?;
-            for (p, cause) in gone.drain(..) {
-                if usize::from(p) < n {
-                    tracing::warn!(tick = t, participant = %world.participants()[usize::from(p)].name, cause = cause.as_str(), "participant gone");
-                    world.mark_gone(p, cause);
-                    awaiting[usize::from(p)] = false;
-                }
-            }
-            if stop {
-                break;
-            }
-            // Tick 0 may have been sent before a subscriber was fully connected: repeat it.
-            if t == 0 && last_resend.elapsed() > Duration::from_millis(200) {
-                for p in 0..n as u8 {
-                    if awaiting[usize::from(p)] {
-                        send_tick(&mut outboxes[usize::from(p)], world, p)?;
-                        outboxes[usize::from(p)].wake()?;
-                    }
-                }
-                last_resend = Instant::now();
-            }
-            if wait_start.elapsed() > options.hang_timeout {
-                for (p, waiting) in awaiting.iter_mut().enumerate() {
-                    if *waiting {
-                        tracing::error!(tick = t, participant = %world.participants()[p].name, "no command within the hang limit");
-                        world.mark_gone(p as u8, DeathCause::Hung);
-                        *waiting = false;
-                    }
-                }
-            }
-        }
+        let stop = if options.pace.is_none() && world.may_skip_tick() {
+            // Night, quiet radio, everyone asleep: step without the round trip.
+            world.stage_asleep();
+            stats.night_ticks_skipped += 1;
+            shutdown.load(Ordering::Relaxed)
+        } else {
+            exchange(&mut inbox, &mut outboxes, world, options, shutdown, &mut awaiting, &mut gone, &mut stats)?
+        };
         if stop {
             world.stop(Outcome::Interrupted);
         }
@@ -176,6 +124,86 @@ pub fn run_world<T: Transport>(
     }
     events_out.flush()?;
     Ok(stats)
+}
+
+/// Sends tick `world.tick()` to every participant in the lockstep and stages
+/// their commands (or their deaths, or the hang limit). True: stop now.
+#[allow(clippy::too_many_arguments)]
+fn exchange(
+    inbox: &mut impl Inbox,
+    outboxes: &mut [impl Outbox],
+    world: &mut World,
+    options: &ShellOptions,
+    shutdown: &AtomicBool,
+    awaiting: &mut [bool],
+    gone: &mut Vec<(u8, DeathCause)>,
+    stats: &mut RunStats,
+) -> Result<bool, WorldError> {
+    let n = awaiting.len();
+    let t = world.tick();
+    // Wake each rover as soon as its tick is written: it works while the next one is.
+    for p in 0..n as u8 {
+        awaiting[usize::from(p)] = world.in_lockstep(p);
+        if world.in_lockstep(p) {
+            send_tick(&mut outboxes[usize::from(p)], world, p)?;
+            outboxes[usize::from(p)].wake()?;
+        }
+    }
+    let wait_start = Instant::now();
+    let mut last_resend = wait_start;
+    let mut stop = false;
+    while awaiting.iter().any(|a| *a) {
+        if shutdown.load(Ordering::Relaxed) {
+            stop = true;
+            break;
+        }
+        inbox.recv(POLL, &mut |bytes| match wire::decode::<Upstream>(bytes) {
+            Ok(Upstream::Command(c)) => {
+                let p = usize::from(c.participant);
+                if c.tick == t && awaiting.get(p).copied().unwrap_or(false) {
+                    world.stage(c.participant, &c);
+                    awaiting[p] = false;
+                }
+            }
+            Ok(Upstream::Gone { participant, cause }) => gone.push((participant, cause)),
+            Ok(Upstream::Stop) => stop = true,
+            Ok(Upstream::Hello { .. }) => {}
+            Err(e) => {
+                stats.rejected += 1;
+                tracing::warn!(tick = t, rejected = stats.rejected, error = %e, "rejected a malformed upstream message");
+            }
+        })?;
+        for (p, cause) in gone.drain(..) {
+            if usize::from(p) < n {
+                tracing::warn!(tick = t, participant = %world.participants()[usize::from(p)].name, cause = cause.as_str(), "participant gone");
+                world.mark_gone(p, cause);
+                awaiting[usize::from(p)] = false;
+            }
+        }
+        if stop {
+            break;
+        }
+        // Tick 0 may have been sent before a subscriber was fully connected: repeat it.
+        if t == 0 && last_resend.elapsed() > Duration::from_millis(200) {
+            for p in 0..n as u8 {
+                if awaiting[usize::from(p)] {
+                    send_tick(&mut outboxes[usize::from(p)], world, p)?;
+                    outboxes[usize::from(p)].wake()?;
+                }
+            }
+            last_resend = Instant::now();
+        }
+        if wait_start.elapsed() > options.hang_timeout {
+            for (p, waiting) in awaiting.iter_mut().enumerate() {
+                if *waiting {
+                    tracing::error!(tick = t, participant = %world.participants()[p].name, "no command within the hang limit");
+                    world.mark_gone(p as u8, DeathCause::Hung);
+                    *waiting = false;
+                }
+            }
+        }
+    }
+    Ok(stop)
 }
 
 fn send_tick(out: &mut impl Outbox, world: &World, p: u8) -> Result<(), WorldError> {

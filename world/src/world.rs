@@ -12,9 +12,7 @@ use protocol::fault::FaultKind;
 use protocol::messages::{MessageClass, Pose};
 use protocol::names::Role;
 
-use protocol::wire::{
-    ArmAction, Brief, CacheHint, Command, DriveCommand, GoalSighting, Images, Notice, SensorFrame, Tick,
-};
+use protocol::wire::{ArmAction, Brief, CacheHint, Command, DriveCommand, Images, Notice, SensorFrame, Tick};
 
 use std::sync::Arc;
 
@@ -66,6 +64,8 @@ struct Staged {
     radio_used: usize,
     events: Vec<EventKind>,
     retire: Vec<(u8, DeathCause)>,
+    /// The participant's promise to sleep (only kept for a quiet command).
+    asleep_until: Option<u64>,
 }
 
 /// Why a world could not be built from its configuration.
@@ -122,6 +122,7 @@ pub struct World {
 
 mod arm;
 mod faults;
+mod night;
 mod report;
 mod views;
 
@@ -311,40 +312,6 @@ impl World {
         }
     }
 
-    fn sense(&self, body: &Body, vitals: Option<&Vitals>, inst: Option<&Instruments>) -> SensorFrame {
-        let range = self.config.rover.goal_camera_range_m;
-        let goal = self
-            .zone
-            .caches
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.state == CacheState::Lying)
-            .map(|(i, c)| (i, body.distance_to(c.x_m, c.y_m), c))
-            .filter(|(_, d, _)| *d <= range)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(i, d, c)| GoalSighting {
-                cache: i as u8,
-                range_m: d as f32,
-                bearing_rad: body.bearing_to(c.x_m, c.y_m) as f32,
-            });
-        SensorFrame {
-            pose: Pose { x_m: body.x_m as f32, y_m: body.y_m as f32, heading_rad: body.heading_rad as f32 },
-            lander: self.brief.lander,
-            speed_mps: body.speed_mps as f32,
-            battery: vitals.map_or(0.0, |v| v.state_of_charge() as f32),
-            internal_temp_c: vitals.map_or(0.0, |v| v.internal_temp_c() as f32),
-            carrying: body.carrying,
-            goal,
-            blocked: body.blocked_ticks > 0,
-            odometry: inst.map_or_else(Pose::default, Instruments::odometry_pose),
-            accel_mps2: inst.map_or([0.0; 3], |m| m.imu_now.accel_mps2.map(|a| a as f32)),
-            yaw_rate_radps: inst.map_or(0.0, |m| m.imu_now.yaw_rate_radps as f32),
-            sun_heading_rad: inst.and_then(|m| m.sun_heading_rad.map(|h| h as f32)),
-            beacons: inst.map_or([None; 4], Instruments::beacon_fixes),
-            daylight: self.daylight,
-        }
-    }
-
     /// Takes participant `p`'s command for this tick. Staging is independent
     /// of the order commands arrive in; [`World::advance`] applies them in
     /// participant order.
@@ -376,6 +343,12 @@ impl World {
         if self.participants[i].role == Role::Lander {
             s.retire.extend(command.retire.iter().copied());
         }
+        let quiet = command.arm == ArmAction::None
+            && command.radio_out.is_empty()
+            && command.events.is_empty()
+            && command.retire.is_empty()
+            && !command.want_images;
+        s.asleep_until = command.asleep_until.filter(|_| quiet);
     }
 
     /// Applies this tick's commands in participant order: first the lander's

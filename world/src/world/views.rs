@@ -1,9 +1,15 @@
 //! What the world's cameras see: the objects in a rover's view, and the
 //! stereo pair and goal image rendered for the rovers that asked.
 
+use protocol::messages::Pose;
+use protocol::wire::{GoalSighting, SensorFrame};
+
 use super::World;
+use crate::body::Body;
+use crate::instruments::Instruments;
 use crate::sensors::{ObjectKind, SceneObject};
 use crate::view::Cameras;
+use crate::vitals::Vitals;
 use crate::zone::CacheState;
 
 impl World {
@@ -45,5 +51,39 @@ impl World {
             }
         }
         out.push(object(self.zone.lander_x_m, self.zone.lander_y_m, 1.0, 1.0, 220, ObjectKind::Lander));
+    }
+
+    pub(super) fn sense(&self, body: &Body, vitals: Option<&Vitals>, inst: Option<&Instruments>) -> SensorFrame {
+        let range = self.config.rover.goal_camera_range_m;
+        let goal = self
+            .zone
+            .caches
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.state == CacheState::Lying)
+            .map(|(i, c)| (i, body.distance_to(c.x_m, c.y_m), c))
+            .filter(|(_, d, _)| *d <= range)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, d, c)| GoalSighting {
+                cache: i as u8,
+                range_m: d as f32,
+                bearing_rad: body.bearing_to(c.x_m, c.y_m) as f32,
+            });
+        SensorFrame {
+            pose: Pose { x_m: body.x_m as f32, y_m: body.y_m as f32, heading_rad: body.heading_rad as f32 },
+            lander: self.brief.lander,
+            speed_mps: body.speed_mps as f32,
+            battery: vitals.map_or(0.0, |v| v.state_of_charge() as f32),
+            internal_temp_c: vitals.map_or(0.0, |v| v.internal_temp_c() as f32),
+            carrying: body.carrying,
+            goal,
+            blocked: body.blocked_ticks > 0,
+            odometry: inst.map_or_else(Pose::default, Instruments::odometry_pose),
+            accel_mps2: inst.map_or([0.0; 3], |m| m.imu_now.accel_mps2.map(|a| a as f32)),
+            yaw_rate_radps: inst.map_or(0.0, |m| m.imu_now.yaw_rate_radps as f32),
+            sun_heading_rad: inst.and_then(|m| m.sun_heading_rad.map(|h| h as f32)),
+            beacons: inst.map_or([None; 4], Instruments::beacon_fixes),
+            daylight: self.daylight,
+        }
     }
 }
