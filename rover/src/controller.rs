@@ -339,7 +339,7 @@ impl Controller {
     /// Night: every rover sleeps (the world holds it still). Nothing is
     /// sensed, decided or sent, and nothing changes inside, so the world may
     /// jump the clock to sunrise.
-    fn sleep<'s>(&'s mut self, tick: u64) -> Command<'s> {
+    fn sleep(&mut self, tick: u64) -> Command<'_> {
         let radio_out = self.radio.frames(self.index);
         let quiet = radio_out.is_empty() && self.events.is_empty();
         Command {
