@@ -5,6 +5,7 @@
 pub mod controller;
 pub mod drive;
 pub mod impatience;
+pub mod map;
 
 pub use controller::{Controller, Noop};
 
