@@ -27,7 +27,7 @@ pub use payload::{
     UNKNOWN_CACHE,
 };
 pub use relocalize::{PoseCorrection, RelocalizeConfig};
-pub use segment::{segment_len, LINK_BYTES, RECORD_TAG_BYTES, SEGMENT_HEADER_BYTES};
+pub use segment::{segment_len, LINK_BYTES, RECORD_TAG_BYTES, SEGMENT_FORMAT, SEGMENT_HEADER_BYTES};
 
 /// Link resolution: one decimetre. Absolute positions are quantized first and
 /// links are differences of quantized positions, so rounding never accumulates

@@ -103,12 +103,13 @@ impl LandmarkMap {
             Some(b) if b.0 >= c.0 => Some(b),
             _ => Some(c),
         })?;
-        let rival = scored().filter(|(_, _, other)| !same_place(lm, other, cfg)).map(|(s, _, _)| s).fold(None, |m, s| {
-            Some(match m {
-                Some(m) if m >= s => m,
-                _ => s,
-            })
-        });
+        let rival =
+            scored().filter(|(_, _, other)| !same_place(lm, other, cfg)).map(|(s, _, _)| s).fold(None, |m, s| {
+                Some(match m {
+                    Some(m) if m >= s => m,
+                    _ => s,
+                })
+            });
         if rival.is_some_and(|r| r > score - cfg.ambiguity_margin) {
             return None;
         }
@@ -141,4 +142,3 @@ impl LandmarkMap {
 fn same_place(a: &Landmark, b: &Landmark, cfg: &RelocalizeConfig) -> bool {
     (a.x_m() - b.x_m()).hypot(a.y_m() - b.y_m()) < cfg.same_place_m
 }
-

@@ -180,8 +180,8 @@ fn deltas_merge_in_pieces_repeat_harmlessly_and_survive_a_lost_one() {
     let mut deltas = Vec::new();
     let mut sent = 0;
     let mut truth = Vec::new();
-    for step in 0..5 {
-        for k in 0..4 {
+    for step in 0u8..5 {
+        for k in 0u8..4 {
             let p = pose(10.0 + 13.37 * f32::from(step * 4 + k), 10.0 + 7.77 * f32::from(k));
             scout.record_obstacle(p, &obstacle_reading(&mut rng)).unwrap();
             truth.push(p);
