@@ -66,7 +66,7 @@ impl PoseCorrection {
     }
 }
 
-fn obstacle_similarity(seen: &Obstacle, held: &Obstacle, cfg: &RelocalizeConfig) -> Option<f32> {
+fn obstacle_similarity(seen: Obstacle, held: Obstacle, cfg: &RelocalizeConfig) -> Option<f32> {
     let dh = (i16::from(seen.height_q) - i16::from(held.height_q)).abs();
     let dp = (seen.pitch_q - held.pitch_q).abs();
     let dr = (seen.roll_q - held.roll_q).abs();
@@ -120,7 +120,7 @@ impl LandmarkMap {
     fn similarity(&self, seen: &Payload, held: &Payload) -> Option<f32> {
         let cfg = &self.relocalize;
         match (seen, held) {
-            (Payload::Obstacle(a), Payload::Obstacle(b)) => obstacle_similarity(a, b, cfg),
+            (Payload::Obstacle(a), Payload::Obstacle(b)) => obstacle_similarity(*a, *b, cfg),
             (Payload::Cache(a), Payload::Cache(b)) => {
                 let same_id = match (a.cache(), b.cache()) {
                     (Some(x), Some(y)) if x != y => return None,
