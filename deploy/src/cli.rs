@@ -86,6 +86,9 @@ pub struct RunArgs {
     /// (see zenoh.json in the run folder), then mirror every frame losslessly.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub wait_subscribers: usize,
+    /// A trained FSOFM model for every rover's brain (`bismarc train --out`). Default: the built-in one.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
     /// Shorthand for --fault kill:NAME@TIME (repeatable).
     #[arg(long = "kill", value_name = "NAME@TIME", value_parser = parse_kill)]
     pub kills: Vec<protocol::fault::Fault>,

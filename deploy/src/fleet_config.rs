@@ -53,6 +53,10 @@ pub fn load(args: &RunArgs) -> Result<MissionConfig, ConfigError> {
     if let Some(n) = args.retrievals {
         config.fleet.retrievals = n;
     }
+    if let Some(m) = &args.model {
+        // Absolute, because the rover processes read it from the run folder's config.json.
+        config.brain.model = Some(std::path::absolute(m).unwrap_or_else(|_| m.clone()));
+    }
     if let Some(d) = args.max_sim_time {
         config.mission.max_sim_time = format!("{}s", d.seconds);
     }

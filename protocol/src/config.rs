@@ -21,6 +21,25 @@ pub struct MissionConfig {
     pub supervision: SupervisionSection,
     pub site: SiteSection,
     pub power: PowerSection,
+    pub brain: BrainSection,
+}
+
+/// The rover brain's run-time settings (the model's own shape is in its file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BrainSection {
+    /// A trained FSOFM model (`bismarc train --out`); default: the one built into the rover.
+    pub model: Option<std::path::PathBuf>,
+    /// Simulated seconds between two looks (stereo pair → wavelet → FSOFM) while driving.
+    pub perception_period_s: f64,
+    /// Inside this range of a goal the rover looks every tick.
+    pub close_range_m: f64,
+}
+
+impl Default for BrainSection {
+    fn default() -> Self {
+        Self { model: None, perception_period_s: 0.5, close_range_m: 10.0 }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -444,6 +463,12 @@ impl MissionConfig {
                     self.power.sleep_power_w, self.power.idle_power_w, self.power.drive_power_w
                 ),
             ));
+        }
+        if !(self.brain.perception_period_s > 0.0) {
+            return Err(bad("brain.perception_period_s", "must be > 0".into()));
+        }
+        if !(self.brain.close_range_m >= 0.0) {
+            return Err(bad("brain.close_range_m", "must be >= 0".into()));
         }
         if !(self.supervision.hang_timeout_s > 0.0) {
             return Err(bad("supervision.hang_timeout_s", "must be > 0".into()));
