@@ -1,0 +1,64 @@
+//! Evaluation, selection and the penalty clock allocate nothing: counted by a
+//! global allocator wrapper. The `unsafe` is the `GlobalAlloc` contract
+//! itself, forwarded unchanged to the system allocator; this test binary is
+//! the only place it exists.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ffh::{cosine_lobe, GraphBuilder, Rule, Width};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same layout contract as the caller's, forwarded.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn evaluating_a_built_graph_allocates_nothing() {
+    let mut b = GraphBuilder::new();
+    let motivation = b.constant("motivation", 4.0);
+    let night = b.stimulus("night", Width::Scalar);
+    let goal = b.stimulus("goal", Width::Directional);
+    let avoid = b.stimulus("avoid", Width::Directional);
+    let drive = b.node("drive", Rule::Multiplicative, Width::Scalar);
+    let pull = b.node("pull", Rule::Multiplicative, Width::Directional);
+    let approach = b.action("approach", Rule::Tyrrell { alpha: 0.5, beta: 0.5 }, Width::Directional);
+    let rest = b.action("rest", Rule::Additive, Width::Scalar);
+    let patience = b.temporal_penalty("patience", 0.99, 0.1, approach);
+    b.edge(motivation, drive, 1.0).edge(night, drive, 1.0).edge(patience, drive, 1.0);
+    b.edge(drive, pull, 1.0).edge(goal, pull, 1.0);
+    b.edge(pull, approach, 1.0).edge_spread(avoid, approach, 1.0, 0.5);
+    b.edge(motivation, rest, 0.05);
+    let mut g = b.build().expect("valid graph");
+    g.set(night, 0.8);
+    g.set_bins(avoid, cosine_lobe(0.0, -1.0));
+    g.evaluate();
+
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let mut picked = 0usize;
+    for k in 0..10_000 {
+        g.set_bins(goal, cosine_lobe(k as f32 * 0.01, 0.5));
+        let s = g.evaluate();
+        picked += usize::from(s.action == approach);
+        g.advance(0.1, k % 7 == 0);
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0, "allocations during 10 000 evaluations");
+    assert!(picked > 0);
+}
