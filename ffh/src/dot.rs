@@ -42,7 +42,7 @@ fn write_dot(graph: &Graph, title: &str, out: &mut String) -> std::fmt::Result {
     }
     for e in graph.edges() {
         let colour = if e.weight < 0.0 { ", color=red, fontcolor=red" } else { "" };
-        let spread = if e.spread != 0.0 { format!(" ±{}", e.spread) } else { String::new() };
+        let spread = if e.spread == 0.0 { String::new() } else { format!(" ±{}", e.spread) };
         writeln!(out, "  n{} -> n{} [label=\"{}{spread}\"{colour}];", e.from.index(), e.to.index(), e.weight)?;
     }
     for (i, node) in graph.nodes().iter().enumerate() {
