@@ -6,4 +6,5 @@
 pub mod fleet;
 pub mod report;
 pub mod station;
+pub mod strategy;
 pub mod supervisor;

@@ -2,6 +2,7 @@
 //! world only through the ticks it is handed and the others only through
 //! radio frames.
 
+pub mod behaviors;
 pub mod controller;
 pub mod drive;
 pub mod impatience;

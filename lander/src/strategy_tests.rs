@@ -1,0 +1,160 @@
+use super::*;
+
+const SCOUT: u8 = 1;
+const R1: u8 = 2;
+const R2: u8 = 3;
+
+fn rovers() -> Vec<RoverView> {
+    vec![
+        RoverView { rover: SCOUT, role: Role::Scout, alive: true, x_m: 500.0, y_m: 500.0 },
+        RoverView { rover: R1, role: Role::Retrieval, alive: true, x_m: 501.0, y_m: 500.0 },
+        RoverView { rover: R2, role: Role::Retrieval, alive: true, x_m: 502.0, y_m: 500.0 },
+    ]
+}
+
+fn caches() -> Vec<CacheView> {
+    [(0, 700.0, 500.0), (1, 300.0, 500.0), (2, 500.0, 900.0), (3, 500.0, 100.0)]
+        .into_iter()
+        .map(|(cache, x_m, y_m)| CacheView { cache, x_m, y_m, status: CacheStatus::Hinted })
+        .collect()
+}
+
+/// Step until no new orders come (at most 5 steps), collecting them all.
+fn settle(s: &mut Strategy, caches: &[CacheView], rovers: &[RoverView]) -> Vec<Decision> {
+    let mut all = Vec::new();
+    for _ in 0..5 {
+        let out = s.step(&StrategyInputs { caches, rovers }).to_vec();
+        if out.is_empty() {
+            return all;
+        }
+        all.extend(out);
+    }
+    panic!("orders never settled: {all:?}");
+}
+
+fn set(caches: &mut [CacheView], cache: u8, status: CacheStatus) {
+    caches.iter_mut().find(|c| c.cache == cache).expect("cache").status = status;
+}
+
+#[test]
+fn the_papers_mission_strategy_step_by_step() {
+    let mut s = Strategy::new();
+    let mut c = caches();
+    let mut r = rovers();
+
+    // Deployed at the lander: the scout heads for the nearest site, one
+    // retrieval rover follows it, the other waits.
+    let orders = settle(&mut s, &c, &r);
+    let first = match s.order(SCOUT) {
+        Some(Decision::Scout { cache, .. }) => cache,
+        other => panic!("scout order {other:?}"),
+    };
+    assert_eq!(first, 1, "site 1 is 200 m away, the nearest");
+    assert_eq!(s.order(R1), Some(Decision::Follow { rover: R1, leader: SCOUT, toward: first }));
+    assert_eq!(s.order(R2), None, "only one rover follows");
+    assert_eq!(orders.len(), 2);
+
+    // The scout finds the first cache: the follower is dispatched to it, the
+    // scout heads for the next site, the other rover goes on an intersection path.
+    set(&mut c, first, CacheStatus::Found);
+    r[0].x_m = 300.0;
+    r[1].x_m = 305.0;
+    let orders = settle(&mut s, &c, &r);
+    assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: first }), "{orders:?}");
+    let second = match s.order(SCOUT) {
+        Some(Decision::Scout { cache, .. }) => cache,
+        other => panic!("scout order {other:?}"),
+    };
+    assert_ne!(second, first);
+    assert_eq!(s.order(R2), Some(Decision::Follow { rover: R2, leader: SCOUT, toward: second }));
+
+    // Acquisition keeps R1 busy; its return frees it for the next found cache.
+    set(&mut c, first, CacheStatus::Acquired);
+    assert!(settle(&mut s, &c, &r).is_empty(), "nothing changes while R1 carries");
+    set(&mut c, first, CacheStatus::Returned);
+    set(&mut c, second, CacheStatus::Found);
+    let orders = settle(&mut s, &c, &r);
+    assert!(
+        orders.iter().any(|d| matches!(d, Decision::Dispatch { cache, .. } if *cache == second)),
+        "the second cache is fetched: {orders:?}"
+    );
+
+    // Everything known comes home: everyone goes home, once.
+    for k in 0..4 {
+        set(&mut c, k, CacheStatus::Returned);
+    }
+    let orders = settle(&mut s, &c, &r);
+    for rover in [SCOUT, R1, R2] {
+        assert!(orders.contains(&Decision::GoHome { rover }), "{rover} not sent home: {orders:?}");
+    }
+    assert!(settle(&mut s, &c, &r).is_empty());
+}
+
+#[test]
+fn the_nearest_available_rover_gets_a_found_cache() {
+    let mut s = Strategy::new();
+    let mut c = caches();
+    let mut r = rovers();
+    settle(&mut s, &c, &r);
+    // R1 follows the scout toward site 1; site 0 (east) is found by someone:
+    // R2, nearer to it, gets it; R1 is not taken off the escort for it.
+    r[2].x_m = 690.0;
+    set(&mut c, 0, CacheStatus::Found);
+    settle(&mut s, &c, &r);
+    assert_eq!(s.order(R2), Some(Decision::Dispatch { rover: R2, cache: 0 }));
+    assert!(matches!(s.order(R1), Some(Decision::Follow { .. })));
+}
+
+#[test]
+fn a_dead_retrieval_rovers_found_cache_goes_to_another() {
+    let mut s = Strategy::new();
+    let mut c = caches();
+    let mut r = rovers();
+    settle(&mut s, &c, &r);
+    set(&mut c, 1, CacheStatus::Found);
+    settle(&mut s, &c, &r);
+    assert_eq!(s.order(R1), Some(Decision::Dispatch { rover: R1, cache: 1 }));
+    r[1].alive = false;
+    settle(&mut s, &c, &r);
+    assert_eq!(s.order(R1), None);
+    assert_eq!(s.order(R2), Some(Decision::Dispatch { rover: R2, cache: 1 }));
+}
+
+#[test]
+fn without_a_scout_one_retrieval_rover_takes_the_search_over() {
+    let mut s = Strategy::new();
+    let c = caches();
+    let mut r = rovers();
+    settle(&mut s, &c, &r);
+    r[0].alive = false;
+    settle(&mut s, &c, &r);
+    let scouting: Vec<_> =
+        [R1, R2].into_iter().filter(|&k| matches!(s.order(k), Some(Decision::Scout { .. }))).collect();
+    assert_eq!(scouting.len(), 1, "exactly one takes over: {scouting:?}");
+    // The other follows the new scout.
+    let other = if scouting[0] == R1 { R2 } else { R1 };
+    assert!(matches!(s.order(other), Some(Decision::Follow { leader, .. }) if leader == scouting[0]));
+}
+
+#[test]
+fn lost_caches_count_as_done() {
+    let mut s = Strategy::new();
+    let mut c = caches();
+    let r = rovers();
+    for k in 0..4 {
+        set(&mut c, k, if k == 2 { CacheStatus::Lost } else { CacheStatus::Returned });
+    }
+    let orders = settle(&mut s, &c, &r);
+    assert_eq!(orders.len(), 3);
+    assert!(orders.iter().all(|d| matches!(d, Decision::GoHome { .. })));
+}
+
+#[test]
+fn the_strategy_graph_draws_every_node() {
+    let s = Strategy::new();
+    let dot = ffh::to_dot(s.graph(), "strategy");
+    for n in s.graph().nodes() {
+        assert!(dot.contains(&n.name), "missing {}", n.name);
+    }
+    assert!(s.graph().find("follow_scout").is_some());
+}

@@ -1,0 +1,13 @@
+//! The rover's behaviours on the free-flow hierarchy (crate `ffh`): the
+//! scout's *Find Cache* (the paper's Fig. 7), the retrieval rovers' *follow*
+//! (Mataric), the FSOFM-derived avoidance they share, and the internal
+//! stimuli *Night* and *Good Health*. Pure: values in, decisions out.
+
+pub mod avoid;
+pub mod find_cache;
+pub mod follow;
+pub mod health;
+
+pub use find_cache::{Decision, FindCache, FindCacheAction, FindCacheInputs};
+pub use follow::{Follow, FollowDecision, FollowInputs, FollowTurn};
+pub use health::{good_health, night, DaylightClock};
