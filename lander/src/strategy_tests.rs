@@ -13,7 +13,7 @@ fn rovers() -> Vec<RoverView> {
 }
 
 fn caches() -> Vec<CacheView> {
-    [(0, 700.0, 500.0), (1, 300.0, 500.0), (2, 500.0, 900.0), (3, 500.0, 100.0)]
+    [(0, 700.0, 500.0), (1, 350.0, 500.0), (2, 500.0, 900.0), (3, 500.0, 100.0)]
         .into_iter()
         .map(|(cache, x_m, y_m)| CacheView { cache, x_m, y_m, status: CacheStatus::Hinted })
         .collect()
@@ -49,7 +49,7 @@ fn the_papers_mission_strategy_step_by_step() {
         Some(Decision::Scout { cache, .. }) => cache,
         other => panic!("scout order {other:?}"),
     };
-    assert_eq!(first, 1, "site 1 is 200 m away, the nearest");
+    assert_eq!(first, 1, "site 1 is 150 m away, the nearest");
     assert_eq!(s.order(R1), Some(Decision::Follow { rover: R1, leader: SCOUT, toward: first }));
     assert_eq!(s.order(R2), None, "only one rover follows");
     assert_eq!(orders.len(), 2);
@@ -57,8 +57,8 @@ fn the_papers_mission_strategy_step_by_step() {
     // The scout finds the first cache: the follower is dispatched to it, the
     // scout heads for the next site, the other rover goes on an intersection path.
     set(&mut c, first, CacheStatus::Found);
-    r[0].x_m = 300.0;
-    r[1].x_m = 305.0;
+    r[0].x_m = 350.0;
+    r[1].x_m = 355.0;
     let orders = settle(&mut s, &c, &r);
     assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: first }), "{orders:?}");
     let second = match s.order(SCOUT) {
