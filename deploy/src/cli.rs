@@ -38,6 +38,11 @@ pub enum Command {
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),
+    /// Print a free-flow hierarchy (action selection): as Graphviz with --dot, else as a node list.
+    #[command(
+        after_help = "Examples:\n  bismarc ffh --dot | dot -Tsvg > find-cache.svg\n  bismarc ffh --dot --graph strategy\n  bismarc ffh --graph follow"
+    )]
+    Ffh(FfhArgs),
     /// Internal: a subscriber process of the raw iceoryx2 fan-out benchmark.
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -185,6 +190,27 @@ pub struct BenchArgs {
     /// Bytes of the frame each tick carries to each rover (a stereo pair is 64 KiB).
     #[arg(long, default_value_t = 65_536)]
     pub frame_bytes: usize,
+}
+
+/// The hierarchies `bismarc ffh` can print.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FfhGraph {
+    /// The scout's Find Cache (the paper's Fig. 7).
+    FindCache,
+    /// The retrieval rovers' follow behaviour (Mataric).
+    Follow,
+    /// The lander's mission strategy (the paper's §5).
+    Strategy,
+}
+
+#[derive(Debug, Args)]
+pub struct FfhArgs {
+    /// Print a Graphviz `digraph` on stdout.
+    #[arg(long)]
+    pub dot: bool,
+    /// Which hierarchy.
+    #[arg(long, value_enum, default_value = "find-cache")]
+    pub graph: FfhGraph,
 }
 
 #[derive(Debug, Args)]

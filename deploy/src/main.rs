@@ -7,6 +7,7 @@ use clap::Parser;
 
 mod bench;
 mod cli;
+mod ffh_cmd;
 mod fleet_config;
 mod run;
 mod summary;
@@ -22,6 +23,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_command(&args),
         Command::Terrain(args) => terrain_cmd::run(&args),
         Command::View(args) => view_cmd::run(&args),
+        Command::Ffh(args) => ffh_cmd::run(&args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
