@@ -151,17 +151,7 @@ impl GraphBuilder {
                 *v = [c; BINS];
             }
         }
-        Ok(Graph {
-            elapsed: vec![0.0; n],
-            nodes,
-            edges,
-            in_start,
-            order,
-            values,
-            actions,
-            persistence,
-            winner: None,
-        })
+        Ok(Graph { elapsed: vec![0.0; n], nodes, edges, in_start, order, values, actions, persistence, winner: None })
     }
 }
 

@@ -113,8 +113,16 @@ pub enum Direction {
 }
 
 impl Direction {
-    pub const ALL: [Direction; BINS] =
-        [Direction::N, Direction::NE, Direction::E, Direction::SE, Direction::S, Direction::SW, Direction::W, Direction::NW];
+    pub const ALL: [Direction; BINS] = [
+        Direction::N,
+        Direction::NE,
+        Direction::E,
+        Direction::SE,
+        Direction::S,
+        Direction::SW,
+        Direction::W,
+        Direction::NW,
+    ];
 
     /// The bin of this direction.
     pub fn bin(self) -> usize {

@@ -5,17 +5,26 @@
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use ffh::{cosine_lobe, GraphBuilder, Rule, Width};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (the test harness's own threads
+    /// allocate too, and must not count).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // `try_with`: a thread being torn down has no counter left; skip it.
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
         // SAFETY: same layout contract as the caller's, forwarded.
         unsafe { System.alloc(layout) }
     }
@@ -31,6 +40,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn evaluating_a_built_graph_allocates_nothing() {
+    let at_start = allocations();
     let mut b = GraphBuilder::new();
     let motivation = b.constant("motivation", 4.0);
     let night = b.stimulus("night", Width::Scalar);
@@ -46,11 +56,12 @@ fn evaluating_a_built_graph_allocates_nothing() {
     b.edge(pull, approach, 1.0).edge_spread(avoid, approach, 1.0, 0.5);
     b.edge(motivation, rest, 0.05);
     let mut g = b.build().expect("valid graph");
+    assert!(allocations() > at_start, "the counter sees the builder's allocations");
     g.set(night, 0.8);
     g.set_bins(avoid, cosine_lobe(0.0, -1.0));
     g.evaluate();
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut picked = 0usize;
     for k in 0..10_000 {
         g.set_bins(goal, cosine_lobe(k as f32 * 0.01, 0.5));
@@ -58,7 +69,7 @@ fn evaluating_a_built_graph_allocates_nothing() {
         picked += usize::from(s.action == approach);
         g.advance(0.1, k % 7 == 0);
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(after - before, 0, "allocations during 10 000 evaluations");
     assert!(picked > 0);
 }

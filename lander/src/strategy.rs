@@ -65,13 +65,25 @@ pub struct StrategyInputs<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Decision {
     /// Head for site `cache` and search it (the scout, or a rover taking over).
-    Scout { rover: u8, cache: u8 },
+    Scout {
+        rover: u8,
+        cache: u8,
+    },
     /// Follow `leader`, which heads for site `toward`: behind it from the
     /// start, or on an intersection path toward that site.
-    Follow { rover: u8, leader: u8, toward: u8 },
+    Follow {
+        rover: u8,
+        leader: u8,
+        toward: u8,
+    },
     /// Fetch found cache `cache` and bring it home.
-    Dispatch { rover: u8, cache: u8 },
-    GoHome { rover: u8 },
+    Dispatch {
+        rover: u8,
+        cache: u8,
+    },
+    GoHome {
+        rover: u8,
+    },
 }
 
 impl Decision {
@@ -154,11 +166,9 @@ fn build() -> (Graph, Nodes) {
     let follow_scout = b.action("follow_scout", Rule::Multiplicative, Width::Scalar);
     b.edge(free_retrieval, follow_scout, 1.0).edge(scout_unescorted, follow_scout, 1.0);
     let take_over = b.action("take_over_search", Rule::Multiplicative, Width::Scalar);
-    b.edge(free_retrieval, take_over, TAKE_OVER_WEIGHT).edge(scout_lost, take_over, 1.0).edge(
-        sites_left,
-        take_over,
-        1.0,
-    );
+    b.edge(free_retrieval, take_over, TAKE_OVER_WEIGHT)
+        .edge(scout_lost, take_over, 1.0)
+        .edge(sites_left, take_over, 1.0);
     let go_home = b.action("go_home", Rule::Multiplicative, Width::Scalar);
     b.edge(all_done, go_home, HOME_WEIGHT).edge(alive, go_home, 1.0);
     let wait = b.action("wait", Rule::Multiplicative, Width::Scalar);
@@ -252,7 +262,8 @@ impl Strategy {
             }
         }
         // Strongest first; ties by rover index, so the outcome is deterministic.
-        self.wishes.sort_by(|a, b| b.activation.total_cmp(&a.activation).then(a.decision.rover().cmp(&b.decision.rover())));
+        self.wishes
+            .sort_by(|a, b| b.activation.total_cmp(&a.activation).then(a.decision.rover().cmp(&b.decision.rover())));
         for k in 0..self.wishes.len() {
             let d = self.wishes[k].decision;
             if self.orders[d.rover() as usize] == Some(d) || !self.still_free(inputs, d) {
@@ -280,7 +291,9 @@ impl Strategy {
 
     fn claimed_by_other(&self, inputs: &StrategyInputs<'_>, cache: u8, me: u8) -> bool {
         inputs.rovers.iter().any(|r| {
-            r.rover != me && r.alive && self.orders[r.rover as usize] == Some(Decision::Dispatch { rover: r.rover, cache })
+            r.rover != me
+                && r.alive
+                && self.orders[r.rover as usize] == Some(Decision::Dispatch { rover: r.rover, cache })
         })
     }
 

@@ -172,8 +172,7 @@ fn build() -> (Graph, Nodes) {
     let explore = b.action("explore", TYRRELL, Width::Directional);
     let rest = b.action("rest", Rule::Additive, Width::Scalar);
 
-    let patience =
-        b.temporal_penalty("approach_patience", APPROACH_PATIENCE, APPROACH_RECOVERY_PER_S, approach_goal);
+    let patience = b.temporal_penalty("approach_patience", APPROACH_PATIENCE, APPROACH_RECOVERY_PER_S, approach_goal);
     let approach_drive = b.node("approach_drive", Rule::Multiplicative, Width::Scalar);
     b.edge(find_cache, approach_drive, 1.0).edge(goal_evidence, approach_drive, 1.0).edge(
         patience,
@@ -288,11 +287,8 @@ impl FindCache {
         }
         let direction_rad = selection.heading_rad.unwrap_or(inputs.heading_rad);
         let stop_at_goal = inputs.visual_goal && inputs.goal_distance_m.is_some_and(|d| d <= STOP_AT_GOAL_M);
-        let speed_mps = if stop_at_goal || action == FindCacheAction::Rest {
-            0.0
-        } else {
-            speed(inputs, action, direction_rad)
-        };
+        let speed_mps =
+            if stop_at_goal || action == FindCacheAction::Rest { 0.0 } else { speed(inputs, action, direction_rad) };
         Decision { direction_rad, speed_mps, stop_at_goal, action, activation: selection.activation }
     }
 }
@@ -301,7 +297,8 @@ impl FindCache {
 /// 2 cm/s on rocks, 3 cm/s in a turn, and in the clear up to 30 cm/s scaled by
 /// the FSOFM's confidence in Forward (never below the turning speed).
 fn speed(inputs: &FindCacheInputs, action: FindCacheAction, direction_rad: f32) -> f32 {
-    let forward = if inputs.memberships[FORWARD].is_finite() { inputs.memberships[FORWARD].clamp(0.0, 1.0) } else { 0.0 };
+    let forward =
+        if inputs.memberships[FORWARD].is_finite() { inputs.memberships[FORWARD].clamp(0.0, 1.0) } else { 0.0 };
     let mut v = (TOP_SPEED_MPS * forward).max(TURN_SPEED_MPS);
     let turning = angle_between(inputs.heading_rad, direction_rad).abs() > TURN_THRESHOLD_RAD
         || is_avoidance(top_membership(&inputs.memberships))

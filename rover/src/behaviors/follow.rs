@@ -79,7 +79,7 @@ pub struct Follow {
     leader_direction: NodeId,
     leader_known: NodeId,
     obstacles: ObstacleNodes,
-    follow: NodeId,
+    trail_leader: NodeId,
 }
 
 impl Default for Follow {
@@ -104,7 +104,7 @@ impl Follow {
         let wait = b.action("wait", Rule::Additive, Width::Scalar);
         b.edge(wait_bias, wait, 1.0);
         let graph = b.build().expect("the follow graph is well formed (checked by its tests)");
-        Self { graph, leader_direction, leader_known, obstacles, follow }
+        Self { graph, leader_direction, leader_known, obstacles, trail_leader: follow }
     }
 
     pub fn graph(&self) -> &Graph {
@@ -114,7 +114,7 @@ impl Follow {
     pub fn step(&mut self, inputs: &FollowInputs) -> FollowDecision {
         let h = inputs.heading_rad;
         let leader = match (inputs.leader_bearing_rad, inputs.leader_distance_m) {
-            (Some(b), d) if b.is_finite() && d.is_none_or(|d| !(d < FOLLOW_GAP_M)) => Some(b),
+            (Some(b), d) if b.is_finite() && d.is_none_or(|d| d.is_nan() || d >= FOLLOW_GAP_M) => Some(b),
             _ => None,
         };
         let turn = match leader {
@@ -141,11 +141,12 @@ impl Follow {
         g.set(self.leader_known, if aim.is_some() { 1.0 } else { 0.0 });
         self.obstacles.set(g, &inputs.memberships, h, inputs.blocked);
         let selection = g.evaluate();
-        if selection.action != self.follow {
+        if selection.action != self.trail_leader {
             return FollowDecision { direction_rad: h, speed_mps: 0.0, turn: FollowTurn::Wait };
         }
         let direction_rad = selection.heading_rad.unwrap_or(h);
-        let forward = if inputs.memberships[FORWARD].is_finite() { inputs.memberships[FORWARD].clamp(0.0, 1.0) } else { 0.0 };
+        let forward =
+            if inputs.memberships[FORWARD].is_finite() { inputs.memberships[FORWARD].clamp(0.0, 1.0) } else { 0.0 };
         let mut speed_mps = (TOP_SPEED_MPS * forward).max(TURN_SPEED_MPS);
         if turn != FollowTurn::Straight
             || angle_between(h, direction_rad).abs() > FRAC_PI_8

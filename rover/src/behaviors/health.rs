@@ -10,7 +10,8 @@ pub const HEALTH_HOT_C: f32 = 100.0;
 /// sunset, 0 while the sun is down. Times in simulated seconds.
 pub fn night(now_s: f64, sunrise_s: f64, sunset_s: f64) -> f32 {
     let day = sunset_s - sunrise_s;
-    if !(day > 0.0) || now_s < sunrise_s || now_s > sunset_s {
+    let inside = day > 0.0 && (sunrise_s..=sunset_s).contains(&now_s);
+    if !inside {
         return 0.0;
     }
     (1.0 - (now_s - sunrise_s) / day).clamp(0.0, 1.0) as f32
