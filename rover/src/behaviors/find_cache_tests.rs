@@ -216,3 +216,14 @@ fn nonsense_inputs_do_not_panic_and_do_not_move() {
     assert_eq!(d.action, FindCacheAction::Rest);
     assert!(d.direction_rad.is_finite());
 }
+
+#[test]
+fn dot_draws_every_node_of_find_cache() {
+    let fc = FindCache::new(1);
+    let dot = ffh::to_dot(fc.graph(), "Find Cache");
+    assert!(dot.starts_with("digraph"));
+    for (i, n) in fc.graph().nodes().iter().enumerate() {
+        assert!(dot.contains(&format!("n{i} [label=\"{}", n.name)), "missing {}", n.name);
+    }
+    assert_eq!(dot.matches(" -> ").count(), fc.graph().edges().len() + 1, "edges and the penalty's watch link");
+}
