@@ -36,6 +36,20 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
     };
     let frame = args.frame_bytes.max(2);
+    if args.only.as_deref() == Some("render") {
+        progress("stereo rendering and the goal camera on the default terrain");
+        let (stereo_render_us, goal_render_us) = render_costs()?;
+        if args.json {
+            let out = serde_json::json!({
+                "stereo_render_us": round2(stereo_render_us),
+                "goal_render_us": round2(goal_render_us),
+            });
+            println!("{out}");
+        } else {
+            println!("stereo pair render (2 × 256 × 128), default terrain: {stereo_render_us:.1} µs (goal ≤ 200); goal camera {goal_render_us:.1} µs");
+        }
+        return Ok(());
+    }
     // The host's noise is larger than the effect measured: alternate the two
     // measurements the ratio compares, and take the median of each.
     let (mut fanouts, mut fanout_medians, mut multis) = (Vec::new(), Vec::new(), Vec::new());

@@ -185,6 +185,9 @@ pub struct BenchArgs {
     /// Bytes of the frame each tick carries to each rover (a stereo pair is 64 KiB).
     #[arg(long, default_value_t = 65_536)]
     pub frame_bytes: usize,
+    /// Measure only this part (`render`: the cameras' costs); all parts when absent.
+    #[arg(long, value_parser = ["render"])]
+    pub only: Option<String>,
 }
 
 #[derive(Debug, Args)]

@@ -57,8 +57,6 @@ pub(super) struct Columns {
     shades: Vec<f32>,
     previous_rows: Vec<f32>,
     previous_shades: Vec<f32>,
-    /// Columns with objects still to draw.
-    pending: usize,
 }
 
 impl Columns {
@@ -69,7 +67,6 @@ impl Columns {
             shades: vec![0.0; width],
             previous_rows: vec![0.0; width],
             previous_shades: vec![0.0; width],
-            pending: 0,
         }
     }
 
@@ -77,13 +74,11 @@ impl Columns {
     pub(super) fn reset(&mut self, height: usize, hits: &[Hit], hit_ends: &[usize]) {
         self.previous_rows.fill(f32::INFINITY);
         self.previous_shades.fill(0.0);
-        self.pending = 0;
         let mut start = 0;
         for (state, &end) in self.states.iter_mut().zip(hit_ends) {
             let next_hit_m = if start < end { hits[start].depth_m } else { f32::INFINITY };
             *state = ColumnState { fills_below: 0.0, next_hit_m, ybuf: 0, next_hit: start, end_hit: end };
             state.set_ybuf(height as i32);
-            self.pending += usize::from(start < end);
             start = end;
         }
     }
@@ -121,7 +116,6 @@ pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pi
                 let sample = Sample { row, shade: shades[u] };
                 let near = Sample { row: near_rows[u], shade: near_shades[u] };
                 advance_with_objects(state, &mut pixels[u * height..][..height], sample, near, step.depth_m, hits);
-                columns.pending -= usize::from(!state.has_hits());
             } else if row <= state.fills_below {
                 // The common case: ground only.
                 let pixels = &mut pixels[u * height..][..height];
@@ -141,9 +135,9 @@ pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pi
         }
         std::mem::swap(&mut columns.rows, &mut columns.previous_rows);
         std::mem::swap(&mut columns.shades, &mut columns.previous_shades);
-        // Done when no object is left and no later ring can fill any column
-        // (full columns drop their objects, so this also ends a full image).
-        if columns.pending == 0 && highest_fill(&columns.states) <= step.reach_after.max(0) as f32 - 0.5 {
+        // Done when no later ring can fill any column: objects still ahead
+        // cannot be covered by ground any more, and `finish` draws them.
+        if highest_fill(&columns.states) <= step.reach_after.max(0) as f32 - 0.5 {
             break;
         }
     }

@@ -36,6 +36,13 @@ use super::shapes::{Basis, Hit, Optics};
 const RING_SPACING_PX: f64 = 4.8;
 /// Ground detail worth sampling laterally, metres: closer rings sample every few columns.
 const GROUND_DETAIL_M: f64 = 0.02;
+/// Where a column is this wide on the ground, metres, the rings grow twice as
+/// fast: there a ring covers a fraction of a row of flat ground, and the
+/// stereo disparity is a fraction of a pixel (0.5 px at 6 m for the pair).
+const FAR_COLUMN_M: f64 = 0.1;
+/// Where a column is this wide, metres, rings sample every other column: the
+/// render grid's 1 m cells vary little over two columns.
+const FAR_STRIDE_COLUMN_M: f64 = 0.2;
 /// Ground and objects this far away are drawn at half their brightness.
 const HAZE_HALF_M: f32 = 40.0;
 /// Brightening of ground rising away from the camera, per unit of slope.
@@ -115,7 +122,11 @@ impl Renderer {
             let depth = depth_m.min(model.max_range_m);
             let per_column_m = depth / focal_px;
             let half_shift = 0.5 * model.baseline_m * focal_px / depth;
-            let stride = 1 << ((GROUND_DETAIL_M / per_column_m) as usize).clamp(1, 8).ilog2();
+            let stride = if per_column_m >= FAR_STRIDE_COLUMN_M {
+                2
+            } else {
+                1 << ((GROUND_DETAIL_M / per_column_m) as usize).clamp(1, 8).ilog2()
+            };
             let first_column = (margin as f64 - half_shift).floor().max(0.0) as usize;
             let last_needed = ((model.width + margin) as f64 + half_shift + 1.0).ceil() as usize;
             rings.push(Ring {
@@ -129,7 +140,7 @@ impl Renderer {
             if depth >= model.max_range_m {
                 break;
             }
-            depth_m *= growth;
+            depth_m *= if per_column_m >= FAR_COLUMN_M { 2.0 * growth - 1.0 } else { growth };
         }
         let cache_columns = rings.iter().map(|r| r.last_column + 1).max().unwrap_or(0);
         let half_width = model.width as f64 / 2.0;
