@@ -6,7 +6,7 @@
 
 use super::camera::{CameraModel, ViewPose};
 use super::scene::{Scene, SceneObject};
-use super::shapes::{self, Basis, Hit, Optics, Placed, Shape, MIN_DEPTH_M};
+use super::shapes::{self, Basis, Hit, Optics, Placed, Ray, Shape, MIN_DEPTH_M};
 
 /// An object in view, with the centre-camera columns it may cover (widened by the stereo shift).
 #[derive(Clone, Copy, Debug)]
@@ -61,13 +61,13 @@ impl ObjectIndex {
         });
     }
 
-    /// Fills `hits` with the objects the columns (tangents `tangents`) of the
+    /// Fills `hits` with the objects the columns (rays `rays`) of the
     /// camera `offset_m` to the right of the pair's centre cut, column by
     /// column, nearest entry first within a column; `hit_ends[u]` is where
     /// column u's hits end (they start at the previous column's end).
     pub(super) fn hits(
         &mut self,
-        tangents: &[f32],
+        rays: &[Ray],
         offset_m: f32,
         basis: &Basis,
         optics: &Optics,
@@ -77,8 +77,8 @@ impl ObjectIndex {
         self.unsorted.clear();
         hit_ends.fill(0);
         for o in &self.in_view {
-            for (u, &t) in tangents.iter().enumerate().take(o.last_column + 1).skip(o.first_column) {
-                if let Some(hit) = shapes::hit(&o.placed, offset_m, t, basis, optics) {
+            for (u, ray) in rays.iter().enumerate().take(o.last_column + 1).skip(o.first_column) {
+                if let Some(hit) = shapes::hit_ray(&o.placed, offset_m, ray, basis, optics) {
                     self.unsorted.push((u, hit));
                     hit_ends[u] += 1;
                 }
@@ -183,8 +183,8 @@ mod tests {
         index.rebuild(&scene, &ViewPose::level(100.0, 100.0, 0.0), 0.3, &model);
         let optics = Optics { focal_px: model.focal_px() as f32, horizon_row: 50.0, haze_half_m: 40.0 };
         let (mut hits, mut ends) = (Vec::new(), vec![0; model.width]);
-        let tangents: Vec<f32> = (0..model.width).map(|u| (u as f32 + 0.5 - 128.0) / optics.focal_px).collect();
-        index.hits(&tangents, 0.0, &Basis::from_heading(0.0), &optics, &mut hits, &mut ends);
+        let rays: Vec<Ray> = (0..model.width).map(|u| Ray::new((u as f32 + 0.5 - 128.0) / optics.focal_px)).collect();
+        index.hits(&rays, 0.0, &Basis::from_heading(0.0), &optics, &mut hits, &mut ends);
         assert_eq!(ends[0], 0, "nothing in the first column");
         let depths: Vec<f32> = hits[ends[126]..ends[127]].iter().map(|h| h.depth_m).collect();
         assert_eq!(depths.len(), 2);

@@ -27,7 +27,7 @@ use super::camera::{CameraModel, ViewPose};
 use super::march::{first_row, march, max, max_by_lanes, min, transpose, Columns, Ground, Step};
 use super::objects::ObjectIndex;
 use super::scene::Scene;
-use super::shapes::{Basis, Hit, Optics};
+use super::shapes::{Basis, Hit, Optics, Ray};
 
 /// Ring spacing: each ring is (1 + this / f) times as far as the previous
 /// one, within 2.5–8 % (8 % for the stereo pair, 2.5 % for the long goal
@@ -37,8 +37,8 @@ const RING_SPACING_PX: f64 = 4.8;
 /// Ground detail worth sampling laterally, metres: closer rings sample every few columns.
 const GROUND_DETAIL_M: f64 = 0.02;
 /// Where a column is this wide on the ground, metres, the rings grow twice as
-/// fast: there a ring covers a fraction of a row of flat ground, and the
-/// stereo disparity is a fraction of a pixel (0.5 px at 6 m for the pair).
+/// fast (if they do not already): the stereo disparity is a fraction of a
+/// pixel there (0.5 px at 6 m for the pair).
 const FAR_COLUMN_M: f64 = 0.1;
 /// Where a column is this wide, metres, rings sample every other column: the
 /// render grid's 1 m cells vary little over two columns.
@@ -77,8 +77,8 @@ pub struct Renderer {
     margin: usize,
     cache_columns: usize,
     rings: Vec<Ring>,
-    /// Per image column: t = (u + 0.5 − W/2) / f, lateral over depth.
-    tangents: Vec<f32>,
+    /// Per image column: its ray, t = (u + 0.5 − W/2) / f lateral over depth.
+    rays: Vec<Ray>,
     /// Per ring and cache column: screen row of the ground, and its lit shade.
     rows: Vec<f32>,
     shades: Vec<f32>,
@@ -114,7 +114,7 @@ impl Renderer {
         let below_horizon = (model.height as f64 - model.horizon_row(0.0)).max(1.0);
         // 0.8 of the nearest flat ground the bottom row sees: some margin for ground rising ahead.
         let first_depth = (0.8 * model.mount_height_m * focal_px / below_horizon).max(0.05);
-        let growth = 1.0 + (RING_SPACING_PX / focal_px).clamp(0.025, 0.08);
+        let spacing = (RING_SPACING_PX / focal_px).clamp(0.025, 0.08);
         let margin = (0.5 * model.baseline_m * focal_px / first_depth).ceil() as usize + 2;
         let mut rings = Vec::new();
         let mut depth_m = first_depth;
@@ -140,18 +140,23 @@ impl Renderer {
             if depth >= model.max_range_m {
                 break;
             }
-            depth_m *= if per_column_m >= FAR_COLUMN_M { 2.0 * growth - 1.0 } else { growth };
+            // Rings closer than one row of flat ground apart only serve relief:
+            // there the spacing grows to that row, up to twice the near one.
+            let one_row = depth / (model.mount_height_m * focal_px);
+            let spacing =
+                if per_column_m >= FAR_COLUMN_M { 2.0 * spacing } else { one_row.clamp(spacing, 2.0 * spacing) };
+            depth_m *= 1.0 + spacing;
         }
         let cache_columns = rings.iter().map(|r| r.last_column + 1).max().unwrap_or(0);
         let half_width = model.width as f64 / 2.0;
-        let tangents = (0..model.width).map(|u| ((u as f64 + 0.5 - half_width) / focal_px) as f32).collect();
+        let rays = (0..model.width).map(|u| Ray::new(((u as f64 + 0.5 - half_width) / focal_px) as f32)).collect();
         let n = rings.len();
         Self {
             model,
             focal_px,
             margin,
             cache_columns,
-            tangents,
+            rays,
             rows: vec![0.0; n * cache_columns],
             shades: vec![0.0; n * cache_columns],
             ring_heights: vec![0.0; cache_columns],
@@ -304,7 +309,7 @@ impl Renderer {
             };
         }
         let height = self.model.height;
-        self.objects.hits(&self.tangents, offset_m, &frame.basis, &frame.optics, &mut self.hits, &mut self.hit_ends);
+        self.objects.hits(&self.rays, offset_m, &frame.basis, &frame.optics, &mut self.hits, &mut self.hit_ends);
         self.columns_state.reset(height, &self.hits, &self.hit_ends);
         let ground = Ground {
             rows: &self.rows,

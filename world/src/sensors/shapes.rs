@@ -59,6 +59,7 @@ pub(super) struct Placed {
     pub lateral_m: f32,
     pub depth_m: f32,
     pub radius_m: f32,
+    pub inv_radius: f32,
     pub height_m: f32,
     /// Optical centre above the object's base.
     pub rise_m: f32,
@@ -72,6 +73,7 @@ impl Placed {
             lateral_m: lateral_m as f32,
             depth_m: depth_m as f32,
             radius_m: object.radius_m as f32,
+            inv_radius: (1.0 / object.radius_m) as f32,
             height_m: object.height_m as f32,
             rise_m: rise_m as f32,
             shade: f32::from(object.shade),
@@ -124,23 +126,46 @@ impl Hit {
     }
 }
 
+/// One image column's ray X = t·Z, with the factors every object cut by it
+/// needs (computed once per camera, not per object and frame).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Ray {
+    pub t: f32,
+    /// 1 / (1 + t²) and 1 / √(1 + t²).
+    pub inv_a2: f32,
+    pub inv_len: f32,
+}
+
+impl Ray {
+    pub(super) fn new(t: f32) -> Self {
+        let a2 = 1.0 + t * t;
+        Self { t, inv_a2: 1.0 / a2, inv_len: 1.0 / a2.sqrt() }
+    }
+}
+
 /// Where the column X = t·Z of a camera `offset_m` to the right of the pair's
 /// centre meets `object`, if it does.
+#[cfg(test)]
 pub(super) fn hit(object: &Placed, offset_m: f32, t: f32, basis: &Basis, optics: &Optics) -> Option<Hit> {
+    hit_ray(object, offset_m, &Ray::new(t), basis, optics)
+}
+
+/// [`hit`] for a prepared ray.
+pub(super) fn hit_ray(object: &Placed, offset_m: f32, ray: &Ray, basis: &Basis, optics: &Optics) -> Option<Hit> {
     let x = object.lateral_m - offset_m;
     let z = object.depth_m;
     let r = object.radius_m;
-    let a2 = 1.0 + t * t;
+    let t = ray.t;
     // Entry and exit depths, and how squarely the surface faces the column (0–1).
     let (z_in, z_out, facing) = match object.shape {
         Shape::Dome | Shape::Column => {
             let b = t * x + z;
-            let disc = b * b - a2 * (x * x + z * z - r * r);
+            let disc = b * b - (1.0 + t * t) * (x * x + z * z - r * r);
             if disc <= 0.0 {
                 return None;
             }
             let sq = disc.sqrt();
-            (((b - sq) / a2), ((b + sq) / a2), (sq / a2.sqrt() / r).min(1.0))
+            ((b - sq) * ray.inv_a2, (b + sq) * ray.inv_a2, (sq * ray.inv_len * object.inv_radius).min(1.0))
         }
         Shape::Block => block_entry(x, z, r, t, basis)?,
     };
@@ -148,9 +173,10 @@ pub(super) fn hit(object: &Placed, offset_m: f32, t: f32, basis: &Basis, optics:
         return None;
     }
     let e = object.rise_m;
+    let inv_z = 1.0 / z_in;
     let haze = optics.haze(z_in);
     let light = object.shade * haze * (0.55 + 0.45 * facing);
-    let base_row = optics.row(-e, z_in);
+    let base_row = optics.horizon_row + optics.focal_px * e * inv_z;
     match object.shape {
         Shape::Dome => {
             // The column's slice of the dome is half an ellipse in (Z, height):
@@ -178,7 +204,7 @@ pub(super) fn hit(object: &Placed, offset_m: f32, t: f32, basis: &Basis, optics:
             Some(Hit {
                 depth_m: z_in,
                 top_row,
-                face_row: optics.row(top_rise, z_in),
+                face_row: optics.horizon_row - optics.focal_px * top_rise * inv_z,
                 base_row,
                 top_shade: (object.shade * haze * 1.15).min(255.0),
                 side_shade: light,
@@ -227,7 +253,16 @@ mod tests {
     const OPTICS: Optics = Optics { focal_px: 100.0, horizon_row: 50.0, haze_half_m: 1e9 };
 
     fn placed(shape: Shape, depth_m: f32) -> Placed {
-        Placed { lateral_m: 0.0, depth_m, radius_m: 0.5, height_m: 0.5, rise_m: 0.0, shade: 100.0, shape }
+        Placed {
+            lateral_m: 0.0,
+            depth_m,
+            radius_m: 0.5,
+            inv_radius: 2.0,
+            height_m: 0.5,
+            rise_m: 0.0,
+            shade: 100.0,
+            shape,
+        }
     }
 
     #[test]
