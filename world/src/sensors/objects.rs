@@ -14,6 +14,11 @@ struct InView {
     placed: Placed,
     first_column: usize,
     last_column: usize,
+    /// The centre camera's continuous column bounds (with a column to spare), and how far they
+    /// move per metre of camera offset (f / nearest depth): each camera cuts only its own columns.
+    lo: f32,
+    hi: f32,
+    shift_per_m: f32,
 }
 
 /// The per-frame object index; its buffers are reused from frame to frame.
@@ -49,12 +54,23 @@ impl ObjectIndex {
             {
                 continue;
             }
-            let Some((first_column, last_column)) = column_span(model, focal_px, lateral, depth, reach) else {
+            let Some(span) = column_span(model, focal_px, lateral, depth, reach) else {
                 continue;
             };
-            let rise = camera_height_m - scene.ground_height_m(object.x_m, object.y_m);
+            // The base on the ground as drawn (the scene's line sampling, as for the
+            // rings), which is also far cheaper than the exact height (craters summed).
+            let (mut base_m, mut shade) = ([0.0], [0]);
+            scene.ground_line(object.x_m, object.y_m, 0.0, 0.0, &mut base_m, &mut shade);
+            let rise = camera_height_m - base_m[0];
             let placed = Placed::new(object, lateral, depth, rise);
-            self.in_view.push(InView { placed, first_column, last_column });
+            self.in_view.push(InView {
+                placed,
+                first_column: span.first,
+                last_column: span.last,
+                lo: span.lo as f32,
+                hi: span.hi as f32,
+                shift_per_m: span.shift_per_m as f32,
+            });
         }
         self.in_view.sort_unstable_by(|a, b| {
             (a.placed.depth_m.total_cmp(&b.placed.depth_m)).then(a.placed.lateral_m.total_cmp(&b.placed.lateral_m))
@@ -77,7 +93,14 @@ impl ObjectIndex {
         self.unsorted.clear();
         hit_ends.fill(0);
         for o in &self.in_view {
-            for (u, ray) in rays.iter().enumerate().take(o.last_column + 1).skip(o.first_column) {
+            // This camera sees the object moved by −offset·f/Z ≤ that of its nearest point.
+            let shift = -offset_m * o.shift_per_m;
+            let (lo, hi) = (o.lo + shift.min(0.0) - 0.5, o.hi + shift.max(0.0) - 0.5);
+            // ⌊lo⌋ and ⌈hi⌉ within the union span of the pair (without libm's floor and ceil).
+            let first = if lo > 0.0 { (lo as usize).max(o.first_column) } else { o.first_column };
+            let last = if hi > 0.0 { hi as usize + usize::from(((hi as usize) as f32) < hi) } else { 0 };
+            let last = last.min(o.last_column);
+            for (u, ray) in rays.iter().enumerate().take(last + 1).skip(first) {
                 if let Some(hit) = shapes::hit_ray(&o.placed, offset_m, ray, basis, optics) {
                     self.unsorted.push((u, hit));
                     hit_ends[u] += 1;
@@ -122,30 +145,42 @@ fn insertion_sort_by_depth(hits: &mut [Hit]) {
     }
 }
 
+/// Where an object may show in the image columns: the union over the pair
+/// (`first..=last`, clamped), and the centre camera's continuous bounds with
+/// how they move with the camera's offset.
+struct Span {
+    first: usize,
+    last: usize,
+    lo: f64,
+    hi: f64,
+    shift_per_m: f64,
+}
+
 /// Centre-camera columns (focal length `f` pixels) a footprint of bounding radius `reach` at (`lateral`,
 /// `depth`) may cover, widened by the stereo shift; `None` when out of view.
-fn column_span(model: &CameraModel, f: f64, lateral: f64, depth: f64, reach: f64) -> Option<(usize, usize)> {
+fn column_span(model: &CameraModel, f: f64, lateral: f64, depth: f64, reach: f64) -> Option<Span> {
     let width = model.width;
     let near = depth - reach;
     if near <= 0.05 {
-        return Some((0, width - 1));
+        return Some(Span { first: 0, last: width - 1, lo: -1e9, hi: 1e9, shift_per_m: 0.0 });
     }
     let half = width as f64 / 2.0;
     // The tangents from the optical centre to the circle, as lateral over depth
     // (depth exceeds the radius here, so both lie ahead): (XZ ∓ r√(d² − r²)) / (Z² − r²).
     let (d2, r2) = (lateral * lateral + depth * depth, reach * reach);
     let (centre, spread) = (lateral * depth, reach * (d2 - r2).max(0.0).sqrt());
-    let stereo = 0.5 * model.baseline_m * f / near + 1.0;
-    let lo = half + f * (centre - spread) / (depth * depth - r2) - stereo;
-    let hi = half + f * (centre + spread) / (depth * depth - r2) + stereo;
+    let stereo = 0.5 * model.baseline_m * f / near;
+    let lo_centre = half + f * (centre - spread) / (depth * depth - r2) - 1.0;
+    let hi_centre = half + f * (centre + spread) / (depth * depth - r2) + 1.0;
+    let (lo, hi) = (lo_centre - stereo, hi_centre + stereo);
     if hi < 0.0 || lo > width as f64 {
         return None;
     }
     // ⌊lo − ½⌋ and ⌈hi − ½⌉ clamped to the image (without libm's floor and ceil).
-    let lo = (lo - 0.5).max(0.0) as usize;
+    let first = (lo - 0.5).max(0.0) as usize;
     let hi_row = (hi - 0.5).max(0.0);
-    let hi = (hi_row as usize + usize::from((hi_row as usize as f64) < hi_row)).min(width - 1);
-    (lo <= hi).then_some((lo, hi))
+    let last = (hi_row as usize + usize::from((hi_row as usize as f64) < hi_row)).min(width - 1);
+    (first <= last).then_some(Span { first, last, lo: lo_centre, hi: hi_centre, shift_per_m: f / near })
 }
 
 #[cfg(test)]

@@ -97,6 +97,8 @@ pub struct Renderer {
     hit_ends: Vec<usize>,
     columns_state: Columns,
     sky: Vec<u8>,
+    /// The horizon row `sky` was painted for (NaN before the first frame): it changes with the pitch only.
+    sky_horizon_row: f32,
     /// The image being drawn, column-major (each column contiguous, top first).
     columns: Vec<u8>,
 }
@@ -171,6 +173,7 @@ impl Renderer {
             hit_ends: vec![0; model.width],
             columns_state: Columns::new(model.width),
             sky: vec![0; model.height],
+            sky_horizon_row: f32::NAN,
             columns: vec![0; model.width * model.height],
         }
     }
@@ -287,6 +290,10 @@ impl Renderer {
     }
 
     fn paint_sky(&mut self, optics: &Optics) {
+        if optics.horizon_row.to_bits() == self.sky_horizon_row.to_bits() {
+            return;
+        }
+        self.sky_horizon_row = optics.horizon_row;
         for (i, px) in self.sky.iter_mut().enumerate() {
             let above_rad = ((optics.horizon_row - (i as f32 + 0.5)) / optics.focal_px).atan().max(0.0);
             let level = SKY_HIGH + (SKY_HORIZON - SKY_HIGH) * (-above_rad / SKY_GLOW_RAD).exp();
