@@ -19,9 +19,12 @@
 //! the horizon is haze, and above it is sky.
 //!
 //! Cost: the scene is asked for [`Renderer::ground_samples_per_frame`] ground
-//! points per frame (about 18,500 for the stereo pair, 14,700 for the goal
-//! camera), one [`Scene::ground_line`] call per ring; the rest is the
-//! renderer's own, about 180 µs per stereo pair on flat ground here.
+//! points per frame (about 10,800 for the stereo pair in 57 rings, 8,600 for
+//! the goal camera in 82), one [`Scene::ground_line`] call per ring. Rings
+//! are 8 % apart close by, where the ground texture gives stereo something to
+//! match, and sparser where flat ground moves less than a row between rings
+//! or the disparity is a fraction of a pixel; far rings sample every other
+//! column.
 
 use super::camera::{CameraModel, ViewPose};
 use super::march::{first_row, march, max, max_by_lanes, min, transpose, Columns, Ground, Step};
