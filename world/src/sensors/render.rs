@@ -19,15 +19,18 @@
 //! the horizon is haze, and above it is sky.
 //!
 //! Cost: the scene is asked for [`Renderer::ground_samples_per_frame`] ground
-//! points per frame (about 18,500 for the stereo pair, 14,700 for the goal
-//! camera), one [`Scene::ground_line`] call per ring; the rest is the
-//! renderer's own, about 180 µs per stereo pair on flat ground here.
+//! points per frame (about 10,800 for the stereo pair in 57 rings, 8,600 for
+//! the goal camera in 82), one [`Scene::ground_line`] call per ring. Rings
+//! are 8 % apart close by, where the ground texture gives stereo something to
+//! match, and sparser where flat ground moves less than a row between rings
+//! or the disparity is a fraction of a pixel; far rings sample every other
+//! column.
 
 use super::camera::{CameraModel, ViewPose};
 use super::march::{first_row, march, max, max_by_lanes, min, transpose, Columns, Ground, Step};
 use super::objects::ObjectIndex;
 use super::scene::Scene;
-use super::shapes::{Basis, Hit, Optics};
+use super::shapes::{Basis, Hit, Optics, Ray};
 
 /// Ring spacing: each ring is (1 + this / f) times as far as the previous
 /// one, within 2.5–8 % (8 % for the stereo pair, 2.5 % for the long goal
@@ -36,6 +39,13 @@ use super::shapes::{Basis, Hit, Optics};
 const RING_SPACING_PX: f64 = 4.8;
 /// Ground detail worth sampling laterally, metres: closer rings sample every few columns.
 const GROUND_DETAIL_M: f64 = 0.02;
+/// Where a column is this wide on the ground, metres, the rings grow twice as
+/// fast (if they do not already): the stereo disparity is a fraction of a
+/// pixel there (0.5 px at 6 m for the pair).
+const FAR_COLUMN_M: f64 = 0.1;
+/// Where a column is this wide, metres, rings sample every other column: the
+/// render grid's 1 m cells vary little over two columns.
+const FAR_STRIDE_COLUMN_M: f64 = 0.2;
 /// Ground and objects this far away are drawn at half their brightness.
 const HAZE_HALF_M: f32 = 40.0;
 /// Brightening of ground rising away from the camera, per unit of slope.
@@ -70,8 +80,8 @@ pub struct Renderer {
     margin: usize,
     cache_columns: usize,
     rings: Vec<Ring>,
-    /// Per image column: t = (u + 0.5 − W/2) / f, lateral over depth.
-    tangents: Vec<f32>,
+    /// Per image column: its ray, t = (u + 0.5 − W/2) / f lateral over depth.
+    rays: Vec<Ray>,
     /// Per ring and cache column: screen row of the ground, and its lit shade.
     rows: Vec<f32>,
     shades: Vec<f32>,
@@ -90,6 +100,8 @@ pub struct Renderer {
     hit_ends: Vec<usize>,
     columns_state: Columns,
     sky: Vec<u8>,
+    /// The horizon row `sky` was painted for (NaN before the first frame): it changes with the pitch only.
+    sky_horizon_row: f32,
     /// The image being drawn, column-major (each column contiguous, top first).
     columns: Vec<u8>,
 }
@@ -107,7 +119,7 @@ impl Renderer {
         let below_horizon = (model.height as f64 - model.horizon_row(0.0)).max(1.0);
         // 0.8 of the nearest flat ground the bottom row sees: some margin for ground rising ahead.
         let first_depth = (0.8 * model.mount_height_m * focal_px / below_horizon).max(0.05);
-        let growth = 1.0 + (RING_SPACING_PX / focal_px).clamp(0.025, 0.08);
+        let spacing = (RING_SPACING_PX / focal_px).clamp(0.025, 0.08);
         let margin = (0.5 * model.baseline_m * focal_px / first_depth).ceil() as usize + 2;
         let mut rings = Vec::new();
         let mut depth_m = first_depth;
@@ -115,7 +127,11 @@ impl Renderer {
             let depth = depth_m.min(model.max_range_m);
             let per_column_m = depth / focal_px;
             let half_shift = 0.5 * model.baseline_m * focal_px / depth;
-            let stride = 1 << ((GROUND_DETAIL_M / per_column_m) as usize).clamp(1, 8).ilog2();
+            let stride = if per_column_m >= FAR_STRIDE_COLUMN_M {
+                2
+            } else {
+                1 << ((GROUND_DETAIL_M / per_column_m) as usize).clamp(1, 8).ilog2()
+            };
             let first_column = (margin as f64 - half_shift).floor().max(0.0) as usize;
             let last_needed = ((model.width + margin) as f64 + half_shift + 1.0).ceil() as usize;
             rings.push(Ring {
@@ -129,18 +145,23 @@ impl Renderer {
             if depth >= model.max_range_m {
                 break;
             }
-            depth_m *= growth;
+            // Rings closer than one row of flat ground apart only serve relief:
+            // there the spacing grows to that row, up to twice the near one.
+            let one_row = depth / (model.mount_height_m * focal_px);
+            let spacing =
+                if per_column_m >= FAR_COLUMN_M { 2.0 * spacing } else { one_row.clamp(spacing, 2.0 * spacing) };
+            depth_m *= 1.0 + spacing;
         }
         let cache_columns = rings.iter().map(|r| r.last_column + 1).max().unwrap_or(0);
         let half_width = model.width as f64 / 2.0;
-        let tangents = (0..model.width).map(|u| ((u as f64 + 0.5 - half_width) / focal_px) as f32).collect();
+        let rays = (0..model.width).map(|u| Ray::new(((u as f64 + 0.5 - half_width) / focal_px) as f32)).collect();
         let n = rings.len();
         Self {
             model,
             focal_px,
             margin,
             cache_columns,
-            tangents,
+            rays,
             rows: vec![0.0; n * cache_columns],
             shades: vec![0.0; n * cache_columns],
             ring_heights: vec![0.0; cache_columns],
@@ -155,6 +176,7 @@ impl Renderer {
             hit_ends: vec![0; model.width],
             columns_state: Columns::new(model.width),
             sky: vec![0; model.height],
+            sky_horizon_row: f32::NAN,
             columns: vec![0; model.width * model.height],
         }
     }
@@ -271,6 +293,10 @@ impl Renderer {
     }
 
     fn paint_sky(&mut self, optics: &Optics) {
+        if optics.horizon_row.to_bits() == self.sky_horizon_row.to_bits() {
+            return;
+        }
+        self.sky_horizon_row = optics.horizon_row;
         for (i, px) in self.sky.iter_mut().enumerate() {
             let above_rad = ((optics.horizon_row - (i as f32 + 0.5)) / optics.focal_px).atan().max(0.0);
             let level = SKY_HIGH + (SKY_HORIZON - SKY_HIGH) * (-above_rad / SKY_GLOW_RAD).exp();
@@ -293,7 +319,7 @@ impl Renderer {
             };
         }
         let height = self.model.height;
-        self.objects.hits(&self.tangents, offset_m, &frame.basis, &frame.optics, &mut self.hits, &mut self.hit_ends);
+        self.objects.hits(&self.rays, offset_m, &frame.basis, &frame.optics, &mut self.hits, &mut self.hit_ends);
         self.columns_state.reset(height, &self.hits, &self.hit_ends);
         let ground = Ground {
             rows: &self.rows,
