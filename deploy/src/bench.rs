@@ -56,8 +56,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     progress("stereo rendering and the world's step on the default terrain");
     let (stereo_render_us, goal_render_us) = render_costs()?;
     let world_step_us = world_step_cost()?;
+    progress("perception step (wavelet + FSOFM recall) and memcpy bandwidth");
+    let perception = crate::train::perception_bench::measure(200)?;
 
-    let out = serde_json::json!({
+    let mut out = serde_json::json!({
         "stereo_render_us": round2(stereo_render_us),
         "goal_render_us": round2(goal_render_us),
         "world_step_us": round2(world_step_us),
@@ -74,6 +76,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "ticks": args.ticks,
         "round_trips": args.round_trips,
     });
+    out["perception_step_us"] = serde_json::json!(round2(perception.perception_step_us));
+    out["memory_floor_us"] = serde_json::json!(round2(perception.memory_floor_us));
+    out["memcpy_gbps"] = serde_json::json!(round2(perception.memcpy_gbps));
+    out["fsofm_weight_bytes"] = serde_json::json!(perception.weight_bytes);
     if args.json {
         println!("{out}");
     } else {
@@ -89,6 +95,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         );
         println!("stereo pair render (2 × 256 × 128), default terrain: {stereo_render_us:.1} µs (goal ≤ 200); goal camera {goal_render_us:.1} µs");
         println!("world step, {ROVERS} rovers, no rendering: {world_step_us:.2} µs");
+        println!(
+            "perception step (wavelet + FSOFM recall): {:.1} µs; memory floor {:.1} µs ({} B of weights at {:.1} GB/s memcpy; goal step ≤ 2 × floor)",
+            perception.perception_step_us, perception.memory_floor_us, perception.weight_bytes, perception.memcpy_gbps
+        );
     }
     Ok(())
 }

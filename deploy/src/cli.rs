@@ -38,6 +38,14 @@ pub enum Command {
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),
+    /// Train the rover's visual brain (wavelet + FSOFM) on stereo pairs rendered from the world.
+    #[command(
+        after_help = "Examples:\n  bismarc train --pairs 500 --seed 11 --out m.bsom --json\n  bismarc train --out rover/models/default.bsom"
+    )]
+    Train(TrainArgs),
+    /// Train and evaluate the visual brain at several vector lengths; writes sweep.csv and sweep.png.
+    #[command(after_help = "Examples:\n  bismarc sweep-vector --out sweep/")]
+    SweepVector(SweepArgs),
     /// Internal: a subscriber process of the raw iceoryx2 fan-out benchmark.
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -199,5 +207,41 @@ fn parse_pace(s: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!("pace must be a positive factor, found {s}"))
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Training pairs rendered (the held-out set is always 500 fresh pairs).
+    #[arg(long, default_value_t = 500, value_parser = parse_pairs)]
+    pub pairs: usize,
+    /// Seed of the poses drawn (training and held-out streams) and of the training.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the model here.
+    #[arg(long, default_value = "model.bsom")]
+    pub out: PathBuf,
+    /// Print one JSON object (epochs, train_recall, heldout_recall, confusion, model_path, model_bytes).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Folder for sweep.csv and sweep.png.
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
+    /// Training pairs rendered.
+    #[arg(long, default_value_t = 500, value_parser = parse_pairs)]
+    pub pairs: usize,
+    /// Seed of the poses and the training.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+fn parse_pairs(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (6..=20_000).contains(&n) => Ok(n),
+        _ => Err(format!("`{s}`: write a number of pairs from 6 to 20000")),
     }
 }

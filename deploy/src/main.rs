@@ -10,7 +10,9 @@ mod cli;
 mod fleet_config;
 mod run;
 mod summary;
+mod sweep;
 mod terrain_cmd;
+mod train;
 mod twin;
 mod view_cmd;
 
@@ -29,6 +31,8 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::Train(args) => train::run(&args),
+        Command::SweepVector(args) => sweep::run(&args),
         Command::BenchEcho(args) => match bench::echo(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

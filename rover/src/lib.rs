@@ -4,7 +4,10 @@
 
 pub mod controller;
 pub mod drive;
+pub mod fsofm;
 pub mod impatience;
+pub mod model;
+pub mod vision;
 
 pub use controller::{Controller, Noop};
 
