@@ -32,7 +32,7 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Self { nodes_per_class: 8, fuzzifier: 2.0, fkcn_epochs: 12, max_lvq_epochs: 150, seed: 1 }
+        Self { nodes_per_class: 8, fuzzifier: 1.1, fkcn_epochs: 12, max_lvq_epochs: 150, seed: 1 }
     }
 }
 

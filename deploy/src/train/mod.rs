@@ -51,6 +51,19 @@ pub fn render_sets(pairs: usize, seed: u64) -> anyhow::Result<(Vec<Pair>, Vec<Pa
             .collect::<Vec<_>>()
     };
     let train = render(&mut scenes, pairs, 1, "rendering training pairs");
+    // BISMARC_TRAIN_DUMP=DIR: the first training pairs as PGM files named by their class, to look at.
+    if let Some(dir) = std::env::var_os("BISMARC_TRAIN_DUMP") {
+        let (w, h) = scenes.image_size();
+        for (i, p) in train.iter().take(24).enumerate() {
+            let mut pgm = format!("P5 {} {h} 255\n", 2 * w).into_bytes();
+            for y in 0..h {
+                pgm.extend_from_slice(&p.stereo[y * w..(y + 1) * w]);
+                pgm.extend_from_slice(&p.stereo[w * h + y * w..w * h + (y + 1) * w]);
+            }
+            let name = format!("{i:02}-{}.pgm", p.label.class_name().replace(' ', "_"));
+            std::fs::write(std::path::Path::new(&dir).join(name), pgm)?;
+        }
+    }
     let heldout = render(&mut scenes, HELDOUT_PAIRS, 2, "rendering held-out pairs");
     Ok((train, heldout, scenes.image_size()))
 }

@@ -66,7 +66,7 @@ impl Scenes {
         let c = terrain.size_m() / 2.0;
         let mut rocks = Vec::new();
         terrain.rocks_in(c - REGION_HALF_M, c - REGION_HALF_M, c + REGION_HALF_M, c + REGION_HALF_M, &mut rocks);
-        rocks.retain(|r| r.diameter_m > 0.4 && r.height_m > CLEARANCE_M);
+        rocks.retain(|r| r.diameter_m > 0.6 && r.height_m > 0.3);
         Self { terrain, big_rocks: rocks, cameras: Cameras::new(rover), near: Vec::new(), centre: (c, c) }
     }
 
@@ -74,14 +74,14 @@ impl Scenes {
         (self.cameras.stereo_model.width, self.cameras.stereo_model.height)
     }
 
-    /// The `i`-th pair of a stream: the recipe of class `i mod 6` (redrawn until the truth agrees, up to 60
-    /// times), labelled by the truth.
+    /// The `i`-th pair of a stream: the recipe of class `i mod 6` (redrawn until an unambiguous pose of that
+    /// class comes up, up to 80 times), labelled by the truth.
     pub fn pair(&mut self, i: usize, rng: &mut ChaCha8Rng) -> Pair {
         // Draw again (cheap: no rendering) until the truth agrees with the recipe, a bounded number of times.
         let want = Action::ALL[i % 6];
         let mut shot = self.shot(want, rng);
-        for _ in 0..60 {
-            if self.label(&shot) == want {
+        for _ in 0..80 {
+            if self.unambiguous(&shot) == Some(want) {
                 break;
             }
             shot = self.shot(want, rng);
@@ -168,8 +168,21 @@ impl Scenes {
         Shot { x, y, heading, caches }
     }
 
+    /// The class of a shot when the rule gives it whatever the clearance
+    /// (0.12–0.3 m) and the look-ahead (2–3 m): poses far from the rule's
+    /// boundaries, where a rock just under the clearance looks like one just
+    /// over it. Training on them teaches the classes, not the boundary noise.
+    fn unambiguous(&mut self, shot: &Shot) -> Option<Action> {
+        let strict = self.label_with(shot, 0.12, LOOK_AHEAD_M + 0.5);
+        (strict == self.label_with(shot, 0.3, LOOK_AHEAD_M - 0.5)).then_some(strict)
+    }
+
     /// The class the truth gives a shot (the rule at the top of this file).
     fn label(&mut self, shot: &Shot) -> Action {
+        self.label_with(shot, CLEARANCE_M, LOOK_AHEAD_M)
+    }
+
+    fn label_with(&mut self, shot: &Shot, clearance_m: f64, look_ahead_m: f64) -> Action {
         let (sin, cos) = shot.heading.sin_cos();
         let to_view = |px: f64, py: f64| {
             let (dx, dy) = (px - shot.x, py - shot.y);
@@ -184,15 +197,15 @@ impl Scenes {
                 return Action::Goal;
             }
         }
-        let reach = LOOK_AHEAD_M + 1.6;
+        let reach = look_ahead_m + 1.6;
         self.near.clear();
         self.terrain.rocks_in(shot.x - reach, shot.y - reach, shot.x + reach, shot.y + reach, &mut self.near);
         let (mut left, mut centre, mut right) = (false, false, false);
         let (c, f) = (CENTRE_DEG.to_radians(), FIELD_DEG.to_radians());
-        for rock in self.near.iter().filter(|r| r.height_m > CLEARANCE_M) {
+        for rock in self.near.iter().filter(|r| r.height_m > clearance_m) {
             let (depth, lateral) = to_view(rock.x_m, rock.y_m);
             let (d, r) = (depth.hypot(lateral), rock.diameter_m / 2.0);
-            if d - r > LOOK_AHEAD_M || depth + r <= 0.0 {
+            if d - r > look_ahead_m || depth + r <= 0.0 {
                 continue;
             }
             let (lo, hi) = if d <= r {

@@ -73,7 +73,7 @@ impl VisionConfig {
 /// Scale of |detail| into the vector: a full-contrast edge (255 against 0) gives 255/2 → about 1.
 const FEATURE_SCALE: f32 = 1.0 / 128.0;
 /// Soft threshold on the scaled |detail|: about 6 gray levels of edge, below a rock's or a cache's.
-pub const SHRINK: f32 = 0.1;
+pub const SHRINK: f32 = 0.05;
 
 /// Box radius (coefficients) of the pooling at `level`: about 9 image pixels either side.
 fn pool_radius(level: usize) -> usize {
