@@ -27,11 +27,13 @@ fn a_vertical_edge_shows_in_the_vertical_detail_only_and_a_flat_image_gives_zero
     let level1 = 128 * 64;
     let (hd, vd) = (&out[..level1], &out[level1..2 * level1]);
     assert!(hd.iter().all(|&v| v == 0.0));
-    // Column 32 of level 1 holds pixels 64 and 65: |0 − 200|·2/4/128, shrunk, then pooled over 9 × 9
-    // coefficients of which one column of 9 carries it.
+    // Column 32 of level 1 holds pixels 64 and 65: |0 − 200|·2/4/128, shrunk, then pooled over 13 × 13
+    // coefficients of which one column of 13 carries it; row 40 (image rows 80–81) has full weight,
+    // row 10 (image rows 20–21) the far field's quarter.
     let edge = 200.0 / 256.0 - SHRINK;
-    assert!((vd[10 * 128 + 32] - edge * 9.0 / 81.0).abs() < 1e-6, "{}", vd[10 * 128 + 32]);
-    assert_eq!(vd.iter().filter(|&&v| v > 0.0).count(), 9 * 64);
+    assert!((vd[40 * 128 + 32] - edge * 13.0 / 169.0).abs() < 1e-6, "{}", vd[40 * 128 + 32]);
+    assert!((vd[10 * 128 + 32] - 0.25 * edge * 13.0 / 169.0).abs() < 1e-6, "{}", vd[10 * 128 + 32]);
+    assert_eq!(vd.iter().filter(|&&v| v > 0.0).count(), 13 * 64);
     // The right image is flat: all its details vanish.
     assert!(out[out.len() / 2..].iter().all(|&v| v == 0.0));
 }
