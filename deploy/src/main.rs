@@ -11,7 +11,9 @@ mod ffh_cmd;
 mod fleet_config;
 mod run;
 mod summary;
+mod sweep;
 mod terrain_cmd;
+mod train;
 mod twin;
 mod view_cmd;
 
@@ -31,6 +33,8 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::Train(args) => train::run(&args),
+        Command::SweepVector(args) => sweep::run(&args),
         Command::BenchEcho(args) => match bench::echo(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

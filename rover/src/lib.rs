@@ -5,8 +5,11 @@
 pub mod behaviors;
 pub mod controller;
 pub mod drive;
+pub mod fsofm;
 pub mod impatience;
 pub mod map;
+pub mod model;
+pub mod vision;
 
 pub use controller::{Controller, Noop};
 
