@@ -53,6 +53,11 @@ fn run_command(args: &RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // The model too: a truncated or foreign one is exit 2 naming the file, not five rovers that fail.
+    if let Err(e) = rover::model_for(&config.brain) {
+        eprintln!("bismarc: {e}");
+        return ExitCode::from(2);
+    }
     // A DEM is read here once, so a bad one is bad input named up front, not a world that fails to start.
     if config.terrain.dem.is_some() {
         if let Err(e) = world::terrain::Terrain::new(&config.terrain) {

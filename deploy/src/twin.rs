@@ -56,9 +56,12 @@ pub fn run_threads(
 pub fn mission_brains(
     participants: &[ParticipantSpec],
     record: Option<Station>,
-) -> Vec<(u8, String, Box<dyn Participant + Send>)> {
+    config: &MissionConfig,
+    seed: u64,
+) -> anyhow::Result<Vec<(u8, String, Box<dyn Participant + Send>)>> {
     let mut station = record;
-    participants
+    let model = rover::model_for(&config.brain)?;
+    Ok(participants
         .iter()
         .enumerate()
         .map(|(i, p)| {
@@ -66,11 +69,11 @@ pub fn mission_brains(
                 Role::Lander => {
                     Box::new(station.take().unwrap_or_else(|| Station::new(i as u8, participants.to_vec())))
                 }
-                role => Box::new(Controller::new(i as u8, role)),
+                role => Box::new(Controller::with_brain(i as u8, role, model.clone(), &config.brain, seed)),
             };
             (i as u8, p.name.clone(), brain)
         })
-        .collect()
+        .collect())
 }
 
 pub fn run_in_process(
@@ -110,7 +113,7 @@ pub fn run_in_process(
         .with_record_sink(move |r| {
             let _ = record_tx.send(r.clone());
         });
-    let brains = mission_brains(&participants, Some(station));
+    let brains = mission_brains(&participants, Some(station), config, seed)?;
     let (world, stats) = run_threads(&names, world, brains, &shell, &mut events, &shutdown)?;
     let record = record_rx.try_iter().last().unwrap_or_default();
     let map = std::fs::File::create(run_dir.join("map.png"))?;

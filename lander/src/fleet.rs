@@ -268,7 +268,9 @@ fn deploy(
     if let Some(p) = options.pace {
         world_args.extend(["--pace".to_owned(), p.to_string()]);
     }
-    let spawn = FleetSpawn { bin_dir: &options.bin_dir, common_args, world_args: &world_args, rover_args: &[], logs };
+    let rover_args = ["--seed".to_owned(), options.seed.to_string()];
+    let spawn =
+        FleetSpawn { bin_dir: &options.bin_dir, common_args, world_args: &world_args, rover_args: &rover_args, logs };
     spawn_fleet(&spawn, participants, children, shutdown)
 }
 

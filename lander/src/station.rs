@@ -1,10 +1,9 @@
 //! The lander's radio station: a lockstep participant that does not move.
-//! It hears every rover, keeps the mission record, and dispatches.
-//!
-//! PLACEHOLDER: replaced by "Radio and mission control" (the paper's §5
-//! strategy as an FFH, impatience). Until then: every cache the scout
-//! reports goes to the first idle retrieval rover; when the scout is done and
-//! every reported cache is home, everyone is sent home.
+//! It hears every rover, keeps the mission record, and gives the orders of
+//! the paper's §5 strategy ([`crate::strategy`], an FFH): a retrieval rover
+//! follows the scout, the nearest free one fetches each cache found, and
+//! everyone goes home when every known cache is returned — or when the
+//! search is over and every found cache is home.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::mpsc::Sender;
@@ -17,7 +16,14 @@ use protocol::link::{Reassembler, Transmitter};
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
-use protocol::wire::{Command, Notice, Tick};
+use protocol::wire::{CacheHint, Command, Notice, Tick};
+
+use crate::strategy::{CacheStatus, CacheView, Decision, RoverView, Strategy, StrategyInputs};
+
+/// A rover not heard for this many daylight ticks (30 min) counts as lost.
+const SILENT_TICKS: u64 = 18_000;
+/// Orders are reconsidered at least this often (daylight ticks).
+const ORDER_PERIOD_TICKS: u64 = 100;
 
 /// What the station asks of the lander's supervisor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,10 +54,16 @@ pub struct Station {
     index: u8,
     participants: Vec<ParticipantSpec>,
     record: MissionRecord,
-    /// Caches reported but not yet given to a rover.
-    queue: Vec<u8>,
-    /// Retrieval rover index → the cache it is busy with.
-    busy: BTreeMap<u8, u8>,
+    strategy: Strategy,
+    hints: Vec<CacheHint>,
+    lander: (f32, f32),
+    /// Each rover's last beaconed position, and the daylight tick it was last heard.
+    positions: BTreeMap<u8, (f32, f32)>,
+    last_heard: BTreeMap<u8, u64>,
+    /// Daylight ticks seen (the night is skipped alike with the clock jump on or off).
+    day_ticks: u64,
+    /// Rovers the station killed, or the world declared hung.
+    dead: BTreeSet<u8>,
     scouts_done: BTreeSet<u8>,
     /// Each rover's activity as its last beacon said.
     activity: BTreeMap<u8, RoverActivity>,
@@ -76,8 +88,13 @@ impl Station {
             index,
             participants,
             record: MissionRecord::default(),
-            queue: Vec::new(),
-            busy: BTreeMap::new(),
+            strategy: Strategy::new(),
+            hints: Vec::new(),
+            lander: (0.0, 0.0),
+            positions: BTreeMap::new(),
+            last_heard: BTreeMap::new(),
+            day_ticks: 0,
+            dead: BTreeSet::new(),
             scouts_done: BTreeSet::new(),
             activity: BTreeMap::new(),
             takeover: None,
@@ -122,6 +139,7 @@ impl Station {
             self.events.push(EventKind::FaultInjected { kind: f.kind.as_str().to_owned(), target });
             match f.kind {
                 FaultKind::Kill => {
+                    self.dead.insert(p);
                     self.retire.push((p, DeathCause::Killed));
                     self.order(SupervisorOrder::Kill(p));
                 }
@@ -148,20 +166,17 @@ impl Station {
     fn hear(&mut self, sender: u8, message: RadioMessage) -> bool {
         match message {
             RadioMessage::CacheFound { cache, x_m, y_m } => {
-                if self.record.found.insert(cache, (x_m, y_m)).is_none() {
-                    self.queue.push(cache);
-                    return true;
-                }
+                return self.record.found.insert(cache, (x_m, y_m)).is_none();
             }
             RadioMessage::Acquisition { cache, .. } => {
                 let name = self.participants.get(usize::from(sender)).map(|p| p.name.clone()).unwrap_or_default();
                 return self.record.acquired.insert(cache, name).is_none();
             }
             RadioMessage::Return { cache } => {
-                self.busy.remove(&sender);
                 return self.record.returned.insert(cache);
             }
-            RadioMessage::Beacon { activity, .. } => {
+            RadioMessage::Beacon { activity, pose, .. } => {
+                self.positions.insert(sender, (pose.x_m, pose.y_m));
                 if activity == RoverActivity::Done && self.role(sender) == Some(Role::Scout) {
                     self.scouts_done.insert(sender);
                 }
@@ -185,20 +200,59 @@ impl Station {
         false
     }
 
+    fn alive(&self, rover: u8) -> bool {
+        !self.dead.contains(&rover) && self.last_heard.get(&rover).is_none_or(|&t| self.day_ticks - t < SILENT_TICKS)
+    }
+
+    /// One step of the strategy; its new orders go on the air.
     fn dispatch(&mut self) {
-        while let Some(&cache) = self.queue.first() {
-            let idle = self.participants.iter().enumerate().map(|(i, p)| (i as u8, p)).find(|(i, p)| {
-                p.role == Role::Retrieval
-                    && !self.busy.contains_key(i)
-                    && self.activity.get(i).is_none_or(|a| *a == RoverActivity::Idle)
-            });
-            let Some((rover, spec)) = idle else { return };
-            let name = spec.name.clone();
-            self.queue.remove(0);
-            self.busy.insert(rover, cache);
-            let (x_m, y_m) = self.record.found[&cache];
-            self.send(&RadioMessage::Dispatch { to: rover, order: DispatchOrder::Retrieve { cache, x_m, y_m } });
-            self.events.push(EventKind::Dispatched { rover: name, cache: Some(cache) });
+        let caches: Vec<CacheView> = self
+            .hints
+            .iter()
+            .map(|h| {
+                let (x_m, y_m) = self.record.found.get(&h.cache).copied().unwrap_or((h.x_m, h.y_m));
+                let status = if self.record.returned.contains(&h.cache) {
+                    CacheStatus::Returned
+                } else if self.record.acquired.contains_key(&h.cache) {
+                    CacheStatus::Acquired
+                } else if self.record.found.contains_key(&h.cache) {
+                    CacheStatus::Found
+                } else {
+                    CacheStatus::Hinted
+                };
+                CacheView { cache: h.cache, x_m, y_m, status }
+            })
+            .collect();
+        let home = self.lander;
+        let rovers: Vec<RoverView> = (0..self.participants.len() as u8)
+            .filter(|&i| self.role(i).is_some_and(|r| r != Role::Lander))
+            .map(|i| {
+                let (x_m, y_m) = self.positions.get(&i).copied().unwrap_or(home);
+                RoverView { rover: i, role: self.participants[usize::from(i)].role, alive: self.alive(i), x_m, y_m }
+            })
+            .collect();
+        let decisions = self.strategy.step(&StrategyInputs { caches: &caches, rovers: &rovers }).to_vec();
+        for d in decisions {
+            let rover = d.rover();
+            let name = self.participants[usize::from(rover)].name.clone();
+            let is_retrieval = self.role(rover) == Some(Role::Retrieval);
+            let order = match d {
+                Decision::Dispatch { cache, .. } => {
+                    let Some(&(x_m, y_m)) = self.record.found.get(&cache) else { continue };
+                    self.events.push(EventKind::Dispatched { rover: name, cache: Some(cache) });
+                    DispatchOrder::Retrieve { cache, x_m, y_m }
+                }
+                Decision::Follow { leader, .. } if is_retrieval => DispatchOrder::Follow { leader },
+                Decision::Scout { .. } if is_retrieval => DispatchOrder::Scout,
+                Decision::GoHome { .. } if is_retrieval => {
+                    self.events.push(EventKind::Dispatched { rover: name, cache: None });
+                    DispatchOrder::GoHome
+                }
+                // The scout keeps its own search and comes home by itself.
+                _ => continue,
+            };
+            tracing::info!(rover, order = d.label(), "strategy order");
+            self.send(&RadioMessage::Dispatch { to: rover, order });
         }
     }
 
@@ -216,12 +270,22 @@ impl Participant for Station {
         self.retire.clear();
         for n in &tick.notices {
             let Notice::Hung { participant } = *n;
+            self.dead.insert(participant);
             self.order(SupervisorOrder::Hung(participant));
         }
         self.inject_faults(tick.tick);
+        if let Some(brief) = &tick.brief {
+            self.hints.clone_from(&brief.hints);
+            self.lander = (brief.lander.x_m, brief.lander.y_m);
+        }
+        let daylight = tick.sensors.daylight;
+        self.day_ticks += u64::from(daylight);
         let mut changed = false;
+        let mut heard = false;
         for frame in &tick.radio_in {
+            self.last_heard.insert(frame.sender, self.day_ticks);
             if let Some(m) = self.receiver.accept(frame) {
+                heard = true;
                 changed |= self.hear(frame.sender, m);
             }
         }
@@ -230,9 +294,11 @@ impl Participant for Station {
                 f(&self.record);
             }
         }
-        self.dispatch();
+        if heard || (daylight && self.day_ticks.is_multiple_of(ORDER_PERIOD_TICKS)) {
+            self.dispatch();
+        }
         let scouts = self.participants.iter().filter(|p| p.role == Role::Scout).count();
-        let all_home = self.queue.is_empty() && self.busy.is_empty();
+        let all_home = self.record.found.keys().all(|c| self.record.returned.contains(c));
         let scouted = self.scouts_done.len() == scouts || self.takeover.is_some_and(|(_, finished)| finished);
         if !self.sent_home && scouted && all_home {
             self.sent_home = true;

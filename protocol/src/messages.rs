@@ -70,6 +70,8 @@ pub enum DispatchOrder {
     Scout,
     /// Everything known is returned: come home.
     GoHome,
+    /// Follow participant `leader` (the scout) toward its next site (the paper's §5).
+    Follow { leader: u8 },
 }
 
 /// One radio message.

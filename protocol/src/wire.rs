@@ -161,6 +161,30 @@ pub struct CacheHint {
     pub radius_m: f32,
 }
 
+/// The crude map handed to the rovers at landing: 4-bit terrain labels
+/// (0 smooth and flat … 15 impassable) on a grid from the zone's south-west
+/// corner, two cells a byte, the even cell in the low nibble.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CrudeBrief {
+    pub cols: u16,
+    pub rows: u16,
+    pub cell_m: f32,
+    #[serde(with = "serde_bytes")]
+    pub labels: Vec<u8>,
+}
+
+impl CrudeBrief {
+    /// The label of the cell holding the point (outside: the nearest edge cell; no map: 0).
+    pub fn label(&self, x_m: f32, y_m: f32) -> u8 {
+        if self.cols == 0 || self.rows == 0 || !(self.cell_m > 0.0) {
+            return 0;
+        }
+        let cell = |v: f32, n: u16| ((v / self.cell_m).floor().max(0.0) as usize).min(usize::from(n) - 1);
+        let c = cell(y_m, self.rows) * usize::from(self.cols) + cell(x_m, self.cols);
+        self.labels.get(c / 2).map_or(0, |b| (b >> (4 * (c % 2))) & 0x0f)
+    }
+}
+
 /// What every participant is handed at landing: sent with tick 0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Brief {
@@ -169,6 +193,7 @@ pub struct Brief {
     pub hints: Vec<CacheHint>,
     pub top_speed_mps: f32,
     pub beacon_period_ticks: u32,
+    pub crude: CrudeBrief,
 }
 
 /// What a participant's modem tells it each tick.

@@ -1,9 +1,9 @@
-//! The rover's decision loop for both roles.
-//!
-//! PLACEHOLDER: replaced by "Rover brain: the paper's three levels (wavelet →
-//! FSOFM → FFH)". Until then a scout drives to each cache's hint circle and
-//! spirals until its goal camera sees the cache, then reports it; a retrieval
-//! rover waits for the lander's dispatch, fetches the cache and brings it home.
+//! The rover's decision loop for both roles: which task it is on (the
+//! scout searches each hint circle, deploys a beacon at each cache and
+//! reports it; a retrieval rover follows the scout, fetches the caches it is
+//! sent to and carries them home), what it hears and says on the radio, and
+//! ALLIANCE impatience. How it moves is the brain's ([`crate::brain`]): the
+//! stereo pair through the wavelet level and the FSOFM into the FFH.
 
 use protocol::event::EventKind;
 use protocol::link::{Reassembler, Transmitter};
@@ -12,8 +12,11 @@ use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
 use protocol::wire::{ArmAction, Brief, Command, DriveCommand, Tick};
 
+use crate::brain::{Brain, Target};
 use crate::drive;
 use crate::impatience::{Impatience, ImpatienceParams, Inputs};
+use crate::map::{Action as MapAction, LandmarkMap, ObstacleReading};
+use crate::model::Model;
 
 const ARRIVE_M: f32 = 1.0;
 const HOME_M: f32 = 2.0;
@@ -28,6 +31,10 @@ enum Task {
     },
     /// Retrieval: waiting at the lander for an order.
     Wait,
+    /// Retrieval: behind the scout toward its next site (the paper's §5).
+    Follow {
+        leader: u8,
+    },
     /// Retrieval: driving to a cache to pick it up.
     Fetch {
         cache: u8,
@@ -59,20 +66,38 @@ pub struct Controller {
     taken_by_other: bool,
     /// This rover took the search over.
     scouting: bool,
-    /// Bumper reflex: back up, turn, go round (ticks left in each phase).
-    avoid: Option<(u32, u32, u32)>,
-    /// Which way the next avoidance turns (alternates, so no rock traps it).
-    avoid_right: bool,
+    brain: Brain,
+    /// Last pose heard from each participant's beacon.
+    heard: Vec<Option<protocol::messages::Pose>>,
+    /// Obstacles and caches met, linked by odometry (paper §3).
+    landmarks: LandmarkMap,
+    /// Landmarks up to this sequence number are on the air already.
+    landmarks_sent: u16,
+    /// The last FSOFM winner, to record an obstacle when it changes.
+    last_action: usize,
+    /// Search waypoints skipped because the way was stuck.
+    pub skipped: u32,
 }
 
-/// Bumper reflex, in ticks: back up 2 s, turn 3 s, drive on 6 s.
-const AVOID: (u32, u32, u32) = (20, 30, 60);
+/// The stuck approach to one search waypoint gives it up after this long.
+const WAYPOINT_STUCK_S: f32 = 120.0;
+/// A crude-map label from which the ground counts as rocky: a rocky patch
+/// adds three label steps to the one or two of ordinary slope and roughness
+/// (the paper's 2 cm/s).
+const ROCKY_LABEL: u8 = 5;
+/// A path segment goes out at most this often.
+const PATH_PERIOD_TICKS: u64 = 600;
 
 /// The one task a retrieval rover can take over: scouting the remaining sites.
 pub const SCOUT_TASK: u8 = 0;
 
 impl Controller {
     pub fn new(index: u8, role: Role) -> Self {
+        Self::with_brain(index, role, Model::embedded_default(), &protocol::config::BrainSection::default(), 0)
+    }
+
+    /// A rover with its brain's model and settings; `seed` draws its explore legs.
+    pub fn with_brain(index: u8, role: Role, model: Model, brain: &protocol::config::BrainSection, seed: u64) -> Self {
         Self {
             index,
             role,
@@ -86,8 +111,12 @@ impl Controller {
             impatience: Impatience::new(ImpatienceParams::default()),
             taken_by_other: false,
             scouting: role == Role::Scout,
-            avoid: None,
-            avoid_right: index.is_multiple_of(2),
+            brain: Brain::new(model, seed ^ (u64::from(index) << 32), brain),
+            heard: Vec::new(),
+            landmarks: LandmarkMap::new(index, protocol::messages::Pose::default()),
+            landmarks_sent: 0,
+            last_action: 0,
+            skipped: 0,
         }
     }
 
@@ -112,6 +141,20 @@ impl Controller {
         let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
             let Some(message) = self.receiver.accept(frame) else { continue };
+            if let RadioMessage::Beacon { pose, .. } = &message {
+                let i = usize::from(frame.sender);
+                if self.heard.len() <= i {
+                    self.heard.resize(i + 1, None);
+                }
+                self.heard[i] = Some(*pose);
+            }
+            if let RadioMessage::Path { landmarks, .. } | RadioMessage::MapDelta { landmarks } = &message {
+                if frame.sender != self.index {
+                    if let Err(e) = self.landmarks.merge(landmarks, frame.sender) {
+                        tracing::debug!(sender = frame.sender, error = %e, "a landmark segment did not merge");
+                    }
+                }
+            }
             match message {
                 RadioMessage::Beacon { role: Role::Scout, .. } => self.impatience.progress(now_s),
                 RadioMessage::CacheFound { cache, .. } => {
@@ -136,10 +179,24 @@ impl Controller {
                     continue;
                 }
                 match order {
-                    DispatchOrder::Retrieve { cache, x_m, y_m } if self.task == Task::Wait => {
+                    DispatchOrder::Retrieve { cache, x_m, y_m }
+                        if matches!(self.task, Task::Wait | Task::Follow { .. }) =>
+                    {
                         self.task = Task::Fetch { cache, x_m, y_m };
                     }
-                    DispatchOrder::GoHome if matches!(self.task, Task::Wait | Task::Search { .. }) => {
+                    DispatchOrder::Follow { leader } if self.task == Task::Wait => {
+                        self.task = Task::Follow { leader };
+                    }
+                    DispatchOrder::Scout if matches!(self.task, Task::Wait | Task::Follow { .. }) && !self.scouting => {
+                        // The lander's strategy saw the scout lost: take its search over.
+                        self.scouting = true;
+                        self.events.push(EventKind::Takeover { task: "scout".to_owned() });
+                        self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
+                        self.task = self.next_search(0);
+                    }
+                    DispatchOrder::GoHome
+                        if matches!(self.task, Task::Wait | Task::Follow { .. } | Task::Search { .. }) =>
+                    {
                         self.scouting = false;
                         self.task = Task::Home;
                     }
@@ -149,43 +206,10 @@ impl Controller {
         }
     }
 
-    /// The bumper reflex (PLACEHOLDER until the brain's Avoid Obstacle behaviour).
-    fn avoid(&mut self, blocked: bool) -> Option<DriveCommand> {
-        if blocked && self.avoid.is_none() {
-            self.avoid = Some(AVOID);
-            self.avoid_right = !self.avoid_right;
-        }
-        let (back, turn, on) = self.avoid.as_mut()?;
-        let sign = if self.avoid_right { 1.0 } else { -1.0 };
-        let cmd = if *back > 0 {
-            *back -= 1;
-            DriveCommand { speed_mps: -0.05, turn_rate_radps: 0.0 }
-        } else if *turn > 0 {
-            *turn -= 1;
-            DriveCommand { speed_mps: 0.0, turn_rate_radps: 0.5 * sign }
-        } else if *on > 0 {
-            *on -= 1;
-            DriveCommand { speed_mps: 0.2, turn_rate_radps: 0.0 }
-        } else {
-            self.avoid = None;
-            return None;
-        };
-        if blocked && *back == 0 && *turn == 0 {
-            // Blocked again while going round: start over the other way.
-            self.avoid = Some(AVOID);
-            self.avoid_right = !self.avoid_right;
-        }
-        Some(cmd)
-    }
-
-    fn decide(&mut self, tick: &Tick<'_>) -> (DriveCommand, ArmAction) {
+    fn decide(&mut self, tick: &Tick<'_>, night: f32) -> (DriveCommand, ArmAction) {
         let s = tick.sensors;
-        if let Some(cmd) = self.avoid(s.blocked) {
-            return (cmd, ArmAction::None);
-        }
-        let top = self.brief.as_ref().map_or(0.3, |b| b.top_speed_mps);
         let lander = s.lander;
-        // A scout reports every cache its goal camera sees.
+        // A scout reports every cache its goal camera sees, and marks it with a beacon.
         if self.scouting {
             if let Some(goal) = s.goal {
                 let c = usize::from(goal.cache);
@@ -199,6 +223,7 @@ impl Controller {
                         y_m: round_cm(y_m),
                     });
                     self.send(&RadioMessage::CacheFound { cache: goal.cache, x_m, y_m });
+                    self.record_cache(s, goal.cache);
                     if matches!(self.task, Task::Search { hint, .. } if hint == c) {
                         self.task = self.next_search(0);
                     }
@@ -206,30 +231,48 @@ impl Controller {
                 }
             }
         }
-        match &mut self.task {
+        let target = match &mut self.task {
             Task::Search { hint, route, next } => {
                 let hint = *hint;
+                // A waypoint reached, or one the way to which stays stuck, is passed.
                 if let Some(&(x, y)) = route.get(*next) {
-                    if drive::distance(s.pose, x, y) < ARRIVE_M {
+                    let far = drive::distance(s.pose, x, y) >= ARRIVE_M;
+                    if !far || self.brain.stuck_s() > WAYPOINT_STUCK_S {
+                        self.skipped += u32::from(far);
                         *next += 1;
                     }
-                    (drive::toward(s.pose, x, y, top), ArmAction::None)
-                } else {
-                    // Searched the whole circle without a sighting: next site.
-                    self.task = self.next_search(hint + 1);
-                    (DriveCommand::default(), ArmAction::None)
+                }
+                match route.get(*next) {
+                    Some(&(x_m, y_m)) => Target::Waypoint { x_m, y_m },
+                    None => {
+                        // Searched the whole circle without a sighting: next site.
+                        self.task = self.next_search(hint + 1);
+                        Target::Stay
+                    }
                 }
             }
+            Task::Follow { leader } => match self.heard.get(usize::from(*leader)).copied().flatten() {
+                Some(p) => Target::Leader { x_m: p.x_m, y_m: p.y_m },
+                None => Target::Stay,
+            },
             Task::Fetch { cache, x_m, y_m } => {
-                if s.carrying == Some(*cache) {
-                    let cache = *cache;
+                let cache = *cache;
+                if s.carrying == Some(cache) {
                     self.send(&RadioMessage::Acquisition { cache, pose: s.pose });
                     self.task = Task::Carry { cache };
-                    (DriveCommand::default(), ArmAction::None)
-                } else if drive::distance(s.pose, *x_m, *y_m) < ARRIVE_M {
-                    (DriveCommand::default(), ArmAction::PickUp)
-                } else {
-                    (drive::toward(s.pose, *x_m, *y_m, top), ArmAction::None)
+                    return (DriveCommand::default(), ArmAction::None);
+                }
+                if drive::distance(s.pose, *x_m, *y_m) < ARRIVE_M {
+                    return (DriveCommand::default(), ArmAction::PickUp);
+                }
+                // The scout's beacon at the cache guides better than the reported position.
+                match s.beacons.iter().flatten().find(|b| b.beacon == cache) {
+                    Some(b) => {
+                        let a = s.pose.heading_rad + b.bearing_rad;
+                        let (bx, by) = (s.pose.x_m + b.range_m * a.sin(), s.pose.y_m + b.range_m * a.cos());
+                        Target::Cache { x_m: bx, y_m: by }
+                    }
+                    None => Target::Cache { x_m: *x_m, y_m: *y_m },
                 }
             }
             Task::Carry { cache } => {
@@ -237,12 +280,12 @@ impl Controller {
                     let cache = *cache;
                     self.send(&RadioMessage::Return { cache });
                     self.task = Task::Wait;
-                    (DriveCommand::default(), ArmAction::None)
-                } else if drive::distance(s.pose, lander.x_m, lander.y_m) < HOME_M {
-                    (DriveCommand::default(), ArmAction::Drop)
-                } else {
-                    (drive::toward(s.pose, lander.x_m, lander.y_m, top), ArmAction::None)
+                    return (DriveCommand::default(), ArmAction::None);
                 }
+                if drive::distance(s.pose, lander.x_m, lander.y_m) < HOME_M {
+                    return (DriveCommand::default(), ArmAction::Drop);
+                }
+                Target::Waypoint { x_m: lander.x_m, y_m: lander.y_m }
             }
             Task::Home => {
                 if drive::distance(s.pose, lander.x_m, lander.y_m) < HOME_M {
@@ -253,13 +296,66 @@ impl Controller {
                     } else {
                         Task::Done
                     };
-                    (DriveCommand::default(), ArmAction::None)
-                } else {
-                    (drive::toward(s.pose, lander.x_m, lander.y_m, top), ArmAction::None)
+                    return (DriveCommand::default(), ArmAction::None);
+                }
+                Target::Waypoint { x_m: lander.x_m, y_m: lander.y_m }
+            }
+            Task::Wait | Task::Done => Target::Stay,
+        };
+        let rocky = self.brief.as_ref().is_some_and(|b| b.crude.label(s.pose.x_m, s.pose.y_m) >= ROCKY_LABEL);
+        let (drive, decision) = self.brain.steer(&s, target, night, rocky);
+        if tick.tick.is_multiple_of(600) {
+            tracing::debug!(
+                tick = tick.tick,
+                action = decision.label(),
+                speed_mps = drive.speed_mps,
+                night,
+                battery = s.battery,
+                internal_c = s.internal_temp_c,
+                memberships = ?self.brain.memberships(),
+                "brain"
+            );
+        }
+        if decision.stop_at_goal {
+            if let Task::Fetch { .. } = self.task {
+                return (DriveCommand::default(), ArmAction::PickUp);
+            }
+        }
+        self.note_obstacle(&s);
+        (drive, ArmAction::None)
+    }
+
+    /// A change of the FSOFM's winner from *Forward* to an avoidance is an
+    /// obstacle landmark (paper §3: detail only at obstacles and goals).
+    fn note_obstacle(&mut self, s: &protocol::wire::SensorFrame) {
+        let m = self.brain.memberships();
+        let top = (0..6).max_by(|&a, &b| m[a].total_cmp(&m[b])).unwrap_or(0);
+        if top != self.last_action && self.scouting {
+            if let (Some(before), Some(after)) = (map_action(self.last_action), map_action(top)) {
+                if before == MapAction::Forward && after != MapAction::Goal {
+                    let (pitch, roll) = tilt(s.accel_mps2);
+                    let reading = ObstacleReading {
+                        relative_height_m: 0.2,
+                        before,
+                        after,
+                        speed_before_mps: s.speed_mps,
+                        speed_after_mps: 0.03,
+                        heading_rad: s.pose.heading_rad,
+                        pitch_rad: pitch,
+                        roll_rad: roll,
+                    };
+                    let _ = self.landmarks.record_obstacle(s.odometry, &reading);
                 }
             }
-            Task::Wait | Task::Done => (DriveCommand::default(), ArmAction::None),
         }
+        self.last_action = top;
+    }
+
+    fn record_cache(&mut self, s: protocol::wire::SensorFrame, cache: u8) {
+        let m = self.brain.memberships();
+        let top = (0..6).max_by(|&a, &b| m[a].total_cmp(&m[b])).and_then(map_action).unwrap_or(MapAction::Goal);
+        let reading = crate::map::CacheReading { cache: Some(cache), range_m: [0.0; 16], classes: [top; 8] };
+        let _ = self.landmarks.record_cache(s.odometry, &reading);
     }
 
     /// ALLIANCE: a waiting retrieval rover that has not heard the scout for
@@ -287,6 +383,7 @@ impl Controller {
         match self.task {
             Task::Search { .. } => RoverActivity::Searching,
             Task::Wait => RoverActivity::Idle,
+            Task::Follow { .. } => RoverActivity::Following,
             Task::Fetch { .. } => RoverActivity::Approaching,
             Task::Carry { .. } => RoverActivity::Carrying,
             Task::Home => RoverActivity::Homing,
@@ -305,11 +402,23 @@ impl Participant for Controller {
             self.task = if self.role == Role::Scout { self.next_search(0) } else { Task::Wait };
         }
         self.handle_radio(tick);
+        let night = self.brain.observe_daylight(tick.tick, tick.sensors.daylight);
         if !tick.sensors.daylight && self.brief.is_some() {
             return self.sleep(tick.tick);
         }
         self.consider_takeover(tick.tick);
-        let (drive, arm) = self.decide(tick);
+        self.brain.perceive(tick.images.as_ref());
+        let (drive, arm) = self.decide(tick, night);
+        // Looking goes on while a task is under way, resting or not: a rest
+        // ends when the view or the rover's state changes.
+        let moving = !matches!(self.task, Task::Wait | Task::Done);
+        let goal_m = tick.sensors.goal.map(|g| g.range_m);
+        let want_images = self.brain.wants_look(tick.tick, moving, goal_m);
+        if tick.tick.is_multiple_of(PATH_PERIOD_TICKS) && self.landmarks.next_seq() != self.landmarks_sent {
+            let landmarks = self.landmarks.segment_since(self.landmarks_sent);
+            self.landmarks_sent = self.landmarks.next_seq();
+            self.send(&RadioMessage::Path { first_tick: tick.tick, landmarks });
+        }
         let activity = self.activity();
         let period = self.brief.as_ref().map_or(100, |b| u64::from(b.beacon_period_ticks));
         if activity != self.activity || tick.tick % period == u64::from(self.index) % period {
@@ -325,7 +434,7 @@ impl Participant for Controller {
             participant: self.index,
             drive,
             arm,
-            want_images: false,
+            want_images,
             radio_out: self.radio.frames(self.index),
             events: self.events.clone(),
             done: activity == RoverActivity::Done,
@@ -352,6 +461,15 @@ impl Controller {
             ..Command::default()
         }
     }
+}
+
+fn map_action(i: usize) -> Option<MapAction> {
+    MapAction::from_code(i as u8).ok()
+}
+
+/// Pitch and roll from the accelerometer's gravity vector.
+fn tilt(a: [f32; 3]) -> (f32, f32) {
+    (a[0].atan2(a[2]), a[1].atan2(a[2]))
 }
 
 fn round_cm(v: f32) -> f64 {

@@ -3,6 +3,7 @@
 //! radio frames.
 
 pub mod behaviors;
+pub mod brain;
 pub mod controller;
 pub mod drive;
 pub mod fsofm;
@@ -13,6 +14,14 @@ pub mod vision;
 
 pub use controller::{Controller, Noop};
 
-/// Half the spacing of the placeholder scout's search spiral: the goal
-/// camera's reach it plans with.
+/// The model `[brain] model` names, or the one built in.
+pub fn model_for(brain: &protocol::config::BrainSection) -> Result<model::Model, model::ModelError> {
+    match &brain.model {
+        Some(path) => model::Model::load(path),
+        None => Ok(model::Model::embedded_default()),
+    }
+}
+
+/// Half the spacing of the scout's search spiral: the goal camera's reach
+/// it plans with.
 pub const GOAL_CAMERA_SPACING_M: f32 = 8.0;

@@ -9,7 +9,7 @@ use zenoh::Wait;
 
 use protocol::lockstep::{run_participant, Exit, Participant};
 use protocol::names::Role;
-use protocol::process::{init_tracing, shutdown_flag, CommonArgs, TransportArg};
+use protocol::process::{shutdown_flag, CommonArgs, TransportArg};
 use protocol::transport::iceoryx::IceoryxTransport;
 use protocol::transport::zenoh::{self as zt, ZenohTransport};
 use rover::{Controller, Noop};
@@ -28,6 +28,9 @@ struct Args {
     index: u8,
     #[arg(long, value_parser = ["scout", "retrieval"])]
     role: String,
+    /// Mission seed: the brain's own draws (explore legs) follow it.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Bench: answer every tick with an empty command.
     #[arg(long, hide = true)]
     noop: bool,
@@ -38,13 +41,21 @@ const WORLD_SILENCE: Duration = Duration::from_secs(60);
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    if let Err(e) = init_tracing(&args.common.run_dir, &args.name) {
-        eprintln!("bismarc-rover: cannot open the log: {e}");
-        return ExitCode::FAILURE;
-    }
+    let config = match args.common.start("bismarc-rover", &args.name) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let model = match rover::model_for(&config.brain) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("bismarc-rover: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let span = tracing::info_span!("rover", mission = %args.common.mission_id, rover = %args.name, role = %args.role);
     let _enter = span.enter();
-    match run(&args) {
+    let brain = Controller::with_brain(args.index, role_of(&args.role), model, &config.brain, args.seed);
+    match run(&args, brain) {
         Ok(exit) => {
             tracing::info!(?exit, "left the lockstep");
             ExitCode::SUCCESS
@@ -57,14 +68,21 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(args: &Args) -> anyhow::Result<Exit> {
+fn role_of(role: &str) -> Role {
+    if role == "scout" {
+        Role::Scout
+    } else {
+        Role::Retrieval
+    }
+}
+
+fn run(args: &Args, controller: Controller) -> anyhow::Result<Exit> {
     let shutdown = shutdown_flag()?;
     let names = args.common.names();
-    let role = if args.role == "scout" { Role::Scout } else { Role::Retrieval };
     let session = zt::open_session(&[], &args.common.zenoh_connect).context("cannot open the rover's zenoh session")?;
     let _token = session.liveliness().declare_token(names.alive_key(&args.name)).wait().ok();
     let mut brain: Box<dyn Participant> =
-        if args.noop { Box::new(Noop { index: args.index }) } else { Box::new(Controller::new(args.index, role)) };
+        if args.noop { Box::new(Noop { index: args.index }) } else { Box::new(controller) };
     let brain = brain.as_mut();
     Ok(match args.common.transport {
         TransportArg::Iceoryx2 => {

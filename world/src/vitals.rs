@@ -30,7 +30,8 @@ impl Vitals {
             battery: Battery::new(&config.power),
             panel: SolarPanel::new(&config.power, &config.site),
             loads: Loads::new(&config.power, config.rover.top_speed_mps),
-            ebox: ElectronicsBox::new(BoxThermalParams::default(), air_c),
+            // The lander kept the box at its thermostat's upper setting until deployment.
+            ebox: ElectronicsBox::new(BoxThermalParams::default(), air_c.max(BoxThermalParams::default().heater_off_c)),
         }
     }
 

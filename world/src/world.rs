@@ -175,6 +175,15 @@ impl World {
                 .collect(),
             top_speed_mps: config.rover.top_speed_mps as f32,
             beacon_period_ticks: (config.rover.beacon_period_s / TICK_SECONDS).round().max(1.0) as u32,
+            crude: {
+                let map = terrain.crude_map();
+                protocol::wire::CrudeBrief {
+                    cols: map.cols as u16,
+                    rows: map.rows as u16,
+                    cell_m: crate::terrain::CRUDE_CELL_M as f32,
+                    labels: map.encode(),
+                }
+            },
         };
         let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
         let vitals =
@@ -278,7 +287,7 @@ impl World {
                 pose: self.brief.lander,
                 lander: self.brief.lander,
                 battery: 1.0,
-                daylight: true,
+                daylight: self.daylight,
                 ..SensorFrame::default()
             },
         };

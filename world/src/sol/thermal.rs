@@ -86,9 +86,12 @@ impl Default for BoxThermalParams {
             heat_capacity_j_per_k: 6000.0,
             conductance_w_per_k: 0.12,
             rhu_w: 3.0,
-            heater_w: 0.0,
-            heater_on_c: -40.0,
-            heater_off_c: -30.0,
+            // A thermostat heater keeps the box above −20 °C at night (inside
+            // Sojourner's −40 °C electronics limit); it draws on the battery, which is why nights
+            // cost charge and a week of them ends the battery's life.
+            heater_w: 5.0,
+            heater_on_c: -20.0,
+            heater_off_c: -10.0,
         }
     }
 }
@@ -172,13 +175,13 @@ mod tests {
         let params = BoxThermalParams::default();
         let tau_s = params.heat_capacity_j_per_k / params.conductance_w_per_k;
         // A step in air temperature: after one time constant, 63 % of the way.
-        let mut b = ElectronicsBox::new(BoxThermalParams { rhu_w: 0.0, ..params }, 0.0);
+        let mut b = ElectronicsBox::new(BoxThermalParams { rhu_w: 0.0, heater_w: 0.0, ..params }, 0.0);
         for _ in 0..1000 {
             b.step(tau_s / 1000.0, -50.0, 0.0);
         }
         assert!((b.temperature_c() - (-50.0 * (1.0 - (-1.0_f64).exp()))).abs() < 1e-6, "{}", b.temperature_c());
         // One big step gives the same answer as many small ones.
-        let mut c = ElectronicsBox::new(BoxThermalParams { rhu_w: 0.0, ..params }, 0.0);
+        let mut c = ElectronicsBox::new(BoxThermalParams { rhu_w: 0.0, heater_w: 0.0, ..params }, 0.0);
         c.step(tau_s, -50.0, 0.0);
         assert!((c.temperature_c() - b.temperature_c()).abs() < 1e-9);
     }
@@ -204,7 +207,8 @@ mod tests {
                 }
             }
         }
-        // Measured with the defaults: −4 °C … +43 °C, peak at 18 h when the rover goes to sleep.
+        // Measured with the defaults: about −4 °C … +43 °C, peak at 18 h when the rover goes to sleep
+        // (the thermostat holds the night above −20 °C).
         assert!(lo > -40.0 && hi < 50.0, "box {lo}…{hi} °C");
         assert!(hi - lo < 65.0, "box swing {} K, the air's is 65 K", hi - lo);
         assert!(t_hi > 14.5, "box peaks at {t_hi} h, after the air");
@@ -212,7 +216,13 @@ mod tests {
 
     #[test]
     fn sol_thermal_heater_thermostat_has_hysteresis() {
-        let params = BoxThermalParams { heater_w: 5.0, rhu_w: 0.0, ..BoxThermalParams::default() };
+        let params = BoxThermalParams {
+            heater_w: 5.0,
+            rhu_w: 0.0,
+            heater_on_c: -40.0,
+            heater_off_c: -30.0,
+            ..BoxThermalParams::default()
+        };
         let mut b = ElectronicsBox::new(params, -45.0);
         assert_eq!(b.step(1.0, -80.0, 0.0), 5.0, "on below −40 °C");
         b.temperature_c = -35.0;

@@ -83,6 +83,8 @@ pub struct Terrain {
     tiles_per_side: i64,
     roughness: Roughness,
     dem: Option<PathBuf>,
+    /// Built on first use and kept: every mission of a campaign hands it out.
+    crude: std::sync::OnceLock<CrudeMap>,
 }
 
 impl std::fmt::Debug for Terrain {
@@ -128,6 +130,7 @@ impl Terrain {
             tiles_per_side: (size / TILE_M).ceil() as i64,
             roughness: Roughness { baselines_m: roughness::BASELINES_M, rms_slope_deg: [f64::NAN; 3], hurst: f64::NAN },
             dem: cfg.dem.clone(),
+            crude: std::sync::OnceLock::new(),
         };
         let mut rng = stream_rng(cfg.seed, Stream::Sampling, 2, 0);
         terrain.roughness = roughness::measure(&|x, y| terrain.ground_height_m(x, y), size, ROUGHNESS_PAIRS, &mut rng);
@@ -257,8 +260,8 @@ impl Terrain {
     }
 
     /// The 5 m crude map of terrain labels handed to the rovers at landing.
-    pub fn crude_map(&self) -> CrudeMap {
-        CrudeMap::of(self)
+    pub fn crude_map(&self) -> &CrudeMap {
+        self.crude.get_or_init(|| CrudeMap::of(self))
     }
 
     /// RMS slopes at 1, 10 and 100 m and the fitted Hurst exponent, measured when built.

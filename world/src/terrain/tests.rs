@@ -259,7 +259,7 @@ fn terrain_crude_map_labels_slopes() {
     assert_eq!((map.cols, map.rows), (200, 200));
     assert!(map.labels().iter().all(|&l| l <= 15));
     assert_eq!(map.encode().len(), (200 * 200usize).div_ceil(2));
-    assert_eq!(CrudeMap::decode(200, 200, &map.encode()).as_ref(), Some(&map));
+    assert_eq!(CrudeMap::decode(200, 200, &map.encode()).as_ref(), Some(map));
     let (mut steep, mut flat) = (Vec::new(), Vec::new());
     for j in 0..200 {
         for i in 0..200 {

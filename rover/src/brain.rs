@@ -1,0 +1,219 @@
+//! The paper's three levels wired together for one rover: the stereo pair
+//! goes through the wavelet level into the FSOFM (level 1–2, at the
+//! perception rate), and the free-flow hierarchy (level 3) turns those
+//! memberships, the goal and the rover's health into a motion every tick.
+//!
+//! Perception is the expensive part (a render in the world, a wavelet
+//! transform and one FSOFM recall here), so the rover looks every
+//! `brain.perception_period_s` while driving (one look per 15 cm at top
+//! speed) and every tick inside `brain.close_range_m` of a goal, and reuses
+//! its last memberships in between; the FFH still steps every tick.
+
+use protocol::clock::{tick_to_seconds, TICK_SECONDS};
+use protocol::config::BrainSection;
+use protocol::wire::{DriveCommand, Images, SensorFrame};
+
+use crate::behaviors::{good_health, DaylightClock, Decision, FindCache, FindCacheInputs, Follow, FollowInputs};
+use crate::fsofm::Fsofm;
+use crate::model::Model;
+use crate::vision::Vision;
+
+/// What the FFH is told when the FSOFM is not steering: the view is clear.
+const CLEAR_VIEW: [f32; 6] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+/// Turn rate per radian of heading error, and its limit.
+const TURN_GAIN: f32 = 1.2;
+const MAX_TURN_RADPS: f32 = 0.5;
+
+/// Where the current task wants the rover to go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// A place to pass through (a search waypoint, the lander): no crawl near it.
+    Waypoint { x_m: f32, y_m: f32 },
+    /// A cache: beacon guidance, then visual guidance and a 1 cm/s approach.
+    Cache { x_m: f32, y_m: f32 },
+    /// Another rover to follow (Mataric's follow), from its last beacon.
+    Leader { x_m: f32, y_m: f32 },
+    /// Stand still.
+    Stay,
+}
+
+/// One rover's brain: perception state and the behaviours.
+pub struct Brain {
+    vision: Vision,
+    map: Fsofm,
+    features: Vec<f32>,
+    /// The FSOFM's last answer: Forward, TurnRight, TurnLeft, BackUp, EitherDirection, Goal.
+    memberships: [f32; 6],
+    find_cache: FindCache,
+    follow: Follow,
+    daylight: DaylightClock,
+    period_ticks: u64,
+    close_range_m: f32,
+    /// PLACEHOLDER switch (`brain.vision_steering`, default off): until the
+    /// FSOFM's held-out recall reaches the 90 % goal its memberships are not
+    /// trusted to steer, and the FFH sees a clear view plus the bumper.
+    vision_steering: bool,
+    last_look: Option<u64>,
+    best_goal_m: f32,
+    last_target: Option<Target>,
+    /// Figures for the log: looks taken.
+    pub looks: u64,
+}
+
+impl Brain {
+    pub fn new(model: Model, seed: u64, config: &BrainSection) -> Self {
+        let vision = Vision::new(&model.vision);
+        let features = vec![0.0; vision.vector_len()];
+        Self {
+            vision,
+            map: model.map,
+            features,
+            memberships: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            find_cache: FindCache::new(seed),
+            follow: Follow::new(),
+            daylight: DaylightClock::default(),
+            period_ticks: (config.perception_period_s / TICK_SECONDS).round().max(1.0) as u64,
+            close_range_m: config.close_range_m as f32,
+            vision_steering: config.vision_steering,
+            last_look: None,
+            best_goal_m: f32::INFINITY,
+            last_target: None,
+            looks: 0,
+        }
+    }
+
+    /// The last memberships, indexed like [`crate::fsofm::Action::ALL`].
+    pub fn memberships(&self) -> [f32; 6] {
+        self.memberships
+    }
+
+    /// Keeps the day's clock (also while asleep, so *Night* is right at dawn).
+    pub fn observe_daylight(&mut self, tick: u64, daylight: bool) -> f32 {
+        self.daylight.observe(tick_to_seconds(tick), daylight)
+    }
+
+    /// Level 1–2: the stereo pair that arrived this tick, if any.
+    pub fn perceive(&mut self, images: Option<&Images<'_>>) {
+        let Some(images) = images else { return };
+        let (w, h) = (usize::from(images.width), usize::from(images.height));
+        if images.stereo.len() != 2 * w * h || self.features.is_empty() {
+            return;
+        }
+        self.vision.features(images.stereo, w, h, &mut self.features);
+        self.memberships = self.map.recall(&self.features);
+        self.looks += 1;
+    }
+
+    /// Whether to ask the world for a stereo pair this tick (it arrives next tick).
+    pub fn wants_look(&mut self, tick: u64, moving: bool, goal_m: Option<f32>) -> bool {
+        if !moving {
+            return false;
+        }
+        let close = goal_m.is_some_and(|d| d <= self.close_range_m);
+        let due = self.last_look.is_none_or(|t| tick >= t + self.period_ticks);
+        if close || due {
+            self.last_look = Some(tick);
+            return true;
+        }
+        false
+    }
+
+    /// Level 3: one tick of motion toward `target`.
+    /// `rocky`: the crude map rates the ground here rough (2 cm/s).
+    pub fn steer(&mut self, s: &SensorFrame, target: Target, night: f32, rocky: bool) -> (DriveCommand, Decision) {
+        let pose = s.pose;
+        if self.last_target.is_none_or(|t| !same_goal(t, target)) {
+            self.find_cache.new_goal();
+            self.best_goal_m = f32::INFINITY;
+            self.last_target = Some(target);
+        }
+        let health = good_health(s.battery, s.internal_temp_c);
+        let memberships = if self.vision_steering { self.memberships } else { CLEAR_VIEW };
+        let (bearing, distance, visual) = match target {
+            Target::Stay => (None, None, false),
+            Target::Waypoint { x_m, y_m } => (Some(bearing_to(pose, x_m, y_m)), None, false),
+            Target::Cache { x_m, y_m } => match s.goal {
+                Some(g) => (Some(pose.heading_rad + g.bearing_rad), Some(g.range_m), true),
+                None => {
+                    let d = (x_m - pose.x_m).hypot(y_m - pose.y_m);
+                    (Some(bearing_to(pose, x_m, y_m)), Some(d), false)
+                }
+            },
+            Target::Leader { x_m, y_m } => {
+                let d = (x_m - pose.x_m).hypot(y_m - pose.y_m);
+                let f = self.follow.step(&FollowInputs {
+                    memberships,
+                    heading_rad: pose.heading_rad,
+                    leader_bearing_rad: Some(bearing_to(pose, x_m, y_m)),
+                    leader_distance_m: Some(d),
+                    rocky,
+                    blocked: s.blocked,
+                });
+                let decision = Decision {
+                    direction_rad: f.direction_rad,
+                    speed_mps: f.speed_mps,
+                    stop_at_goal: false,
+                    action: crate::behaviors::FindCacheAction::Explore,
+                    activation: 0.0,
+                };
+                return (motion(pose.heading_rad, decision.direction_rad, decision.speed_mps), decision);
+            }
+        };
+        let progress = match distance.or_else(|| self.last_target.and_then(|t| target_distance(t, pose))) {
+            Some(d) if d < self.best_goal_m - 0.05 => {
+                self.best_goal_m = d;
+                true
+            }
+            _ => false,
+        };
+        let decision = self.find_cache.step(&FindCacheInputs {
+            memberships,
+            heading_rad: pose.heading_rad,
+            goal_bearing_rad: bearing,
+            goal_distance_m: distance,
+            visual_goal: visual,
+            rocky,
+            blocked: s.blocked,
+            night,
+            good_health: health,
+            dt_s: TICK_SECONDS as f32,
+            progress,
+        });
+        let speed = if target == Target::Stay { 0.0 } else { decision.speed_mps };
+        (motion(pose.heading_rad, decision.direction_rad, speed), decision)
+    }
+
+    /// Seconds the approach has been stuck (the temporal penalty's count).
+    pub fn stuck_s(&self) -> f32 {
+        self.find_cache.approach_stuck_s()
+    }
+}
+
+fn same_goal(a: Target, b: Target) -> bool {
+    match (a, b) {
+        (Target::Leader { .. }, Target::Leader { .. }) => true,
+        _ => a == b,
+    }
+}
+
+fn target_distance(t: Target, pose: protocol::messages::Pose) -> Option<f32> {
+    match t {
+        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m } | Target::Leader { x_m, y_m } => {
+            Some((x_m - pose.x_m).hypot(y_m - pose.y_m))
+        }
+        Target::Stay => None,
+    }
+}
+
+/// World bearing from `pose` to a point, clockwise from north.
+pub fn bearing_to(pose: protocol::messages::Pose, x_m: f32, y_m: f32) -> f32 {
+    (x_m - pose.x_m).atan2(y_m - pose.y_m)
+}
+
+/// Wheels: turn toward `direction`, at `speed` (the FFH chose both).
+fn motion(heading_rad: f32, direction_rad: f32, speed_mps: f32) -> DriveCommand {
+    let mut err = direction_rad - heading_rad;
+    err = (err + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+    DriveCommand { speed_mps, turn_rate_radps: (err * TURN_GAIN).clamp(-MAX_TURN_RADPS, MAX_TURN_RADPS) }
+}
