@@ -38,6 +38,9 @@ pub enum Command {
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),
+    /// Compare the scout's image codec with OpenJPEG on rendered rover views (PSNR at 0.25–2 bpp, times).
+    #[command(after_help = "Examples:\n  bismarc codec-bench --out /tmp/codec   # writes codec.csv, codec_views.csv, codec.png")]
+    CodecBench(CodecBenchArgs),
     /// Internal: a subscriber process of the raw iceoryx2 fan-out benchmark.
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -185,6 +188,22 @@ pub struct BenchArgs {
     /// Bytes of the frame each tick carries to each rover (a stereo pair is 64 KiB).
     #[arg(long, default_value_t = 65_536)]
     pub frame_bytes: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct CodecBenchArgs {
+    /// Folder for codec.csv (means per rate), codec_views.csv (every view) and codec.png.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Mission seed: the world the views are rendered in, and their poses.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Fleet config (TOML). Default: the paper's settings.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Number of rover views.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub views: u32,
 }
 
 #[derive(Debug, Args)]

@@ -7,6 +7,7 @@ use clap::Parser;
 
 mod bench;
 mod cli;
+mod codec_bench;
 mod fleet_config;
 mod run;
 mod summary;
@@ -29,6 +30,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::CodecBench(args) => codec_bench::run(&args),
         Command::BenchEcho(args) => match bench::echo(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

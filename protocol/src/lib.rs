@@ -9,6 +9,7 @@
 //! the other participants in their next ticks.
 
 pub mod clock;
+pub mod codec;
 pub mod config;
 pub mod event;
 pub mod fault;
