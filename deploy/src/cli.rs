@@ -39,7 +39,9 @@ pub enum Command {
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),
     /// Compare the scout's image codec with OpenJPEG on rendered rover views (PSNR at 0.25–2 bpp, times).
-    #[command(after_help = "Examples:\n  bismarc codec-bench --out /tmp/codec   # writes codec.csv, codec_views.csv, codec.png")]
+    #[command(
+        after_help = "Examples:\n  bismarc codec-bench --out /tmp/codec   # writes codec.csv, codec_views.csv, codec.png"
+    )]
     CodecBench(CodecBenchArgs),
     /// Internal: a subscriber process of the raw iceoryx2 fan-out benchmark.
     #[command(hide = true)]

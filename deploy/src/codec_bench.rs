@@ -22,11 +22,25 @@ use crate::fleet_config;
 
 const RATES_BPP: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
 
+/// Mean squared error of `b` against `a`, per 8-bit pixel.
+fn mse(a: &[u8], b: &[u8]) -> f64 {
+    let se: f64 = a.iter().zip(b).map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2)).sum();
+    se / a.len().max(1) as f64
+}
+
+impl Sample {
+    /// PSNR in dB; infinite for a lossless image.
+    fn psnr_db(&self) -> f64 {
+        10.0 * (255.0f64 * 255.0 / self.mse).log10()
+    }
+}
+
 /// One codec's result on one image at one rate.
 #[derive(Debug, Clone, Copy)]
 struct Sample {
     bytes: usize,
-    psnr_db: f64,
+    /// Mean squared error per pixel (0 when lossless).
+    mse: f64,
     encode_us: f64,
     decode_us: f64,
 }
@@ -73,7 +87,9 @@ fn bench(args: &CodecBenchArgs, config: &protocol::config::MissionConfig, world:
     if opj {
         std::fs::create_dir_all(&work).with_context(|| format!("cannot create {}", work.display()))?;
     } else {
-        println!("opj_compress/opj_decompress not found (Debian: apt install libopenjp2-tools): OpenJPEG columns left empty");
+        println!(
+            "opj_compress/opj_decompress not found (Debian: apt install libopenjp2-tools): OpenJPEG columns left empty"
+        );
     }
     let mut objects = Vec::new();
     world.objects_in_view(None, &mut objects);
@@ -106,7 +122,12 @@ fn bench(args: &CodecBenchArgs, config: &protocol::config::MissionConfig, world:
     let file = std::fs::File::create(&png).with_context(|| format!("cannot create {}", png.display()))?;
     plot(&summary, args.views as usize, w, h, pixels).write_png(std::io::BufWriter::new(file))?;
     print!("{}", table(&summary, args.views as usize, w, h, pixels));
-    println!("wrote {}, {} and {}", args.out.join("codec.csv").display(), args.out.join("codec_views.csv").display(), png.display());
+    println!(
+        "wrote {}, {} and {}",
+        args.out.join("codec.csv").display(),
+        args.out.join("codec_views.csv").display(),
+        png.display()
+    );
     Ok(())
 }
 
@@ -123,7 +144,7 @@ fn ours(image: &[u8], w: u16, h: u16, budget: usize) -> anyhow::Result<Sample> {
         pixels = protocol::codec::decode(&bytes)?.pixels;
         decode_us = decode_us.min(t.elapsed().as_secs_f64() * 1e6);
     }
-    Ok(Sample { bytes: bytes.len(), psnr_db: protocol::codec::psnr(image, &pixels), encode_us, decode_us })
+    Ok(Sample { bytes: bytes.len(), mse: mse(image, &pixels), encode_us, decode_us })
 }
 
 fn opj_available() -> bool {
@@ -134,7 +155,8 @@ fn opj_available() -> bool {
 
 fn run_tool(mut cmd: Command) -> anyhow::Result<f64> {
     let t = Instant::now();
-    let out = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).output().with_context(|| format!("cannot run {cmd:?}"))?;
+    let out =
+        cmd.stdout(Stdio::null()).stderr(Stdio::piped()).output().with_context(|| format!("cannot run {cmd:?}"))?;
     let us = t.elapsed().as_secs_f64() * 1e6;
     if !out.status.success() {
         bail!("{cmd:?} failed: {}", String::from_utf8_lossy(&out.stderr).trim());
@@ -156,7 +178,7 @@ fn openjpeg(pgm: &Path, image: &[u8], rate: f64) -> anyhow::Result<Sample> {
     if pixels.len() != image.len() {
         bail!("{} has {} pixels, expected {}", back.display(), pixels.len(), image.len());
     }
-    Ok(Sample { bytes, psnr_db: protocol::codec::psnr(image, &pixels), encode_us, decode_us })
+    Ok(Sample { bytes, mse: mse(image, &pixels), encode_us, decode_us })
 }
 
 fn write_pgm(path: &Path, image: &[u8], w: usize, h: usize) -> anyhow::Result<()> {
@@ -197,7 +219,7 @@ fn read_pgm(path: &Path) -> anyhow::Result<Vec<u8>> {
     }
 }
 
-/// Means over the views at one rate.
+/// Means over the views at one rate (PSNR of the mean squared error, so a lossless view counts as zero error, not as infinity).
 struct RateSummary {
     rate: f64,
     ours: Sample,
@@ -209,7 +231,7 @@ fn mean(samples: &[Sample]) -> Sample {
     let sum = |f: fn(&Sample) -> f64| samples.iter().map(f).sum::<f64>() / n;
     Sample {
         bytes: (sum(|s| s.bytes as f64)).round() as usize,
-        psnr_db: sum(|s| s.psnr_db),
+        mse: sum(|s| s.mse),
         encode_us: sum(|s| s.encode_us),
         decode_us: sum(|s| s.decode_us),
     }
@@ -235,7 +257,7 @@ fn cells(s: Option<Sample>, pixels: f64) -> String {
                 "{},{:.4},{:.3},{:.0},{:.0}",
                 s.bytes,
                 s.bytes as f64 * 8.0 / pixels,
-                s.psnr_db,
+                s.psnr_db(),
                 s.encode_us,
                 s.decode_us
             )
@@ -269,7 +291,7 @@ fn write_views_csv(path: &PathBuf, rows: &[Row], pixels: f64) -> anyhow::Result<
 fn write_summary_csv(path: &PathBuf, summary: &[RateSummary], pixels: f64) -> anyhow::Result<()> {
     let mut s = format!("target_bpp,{},{},psnr_gap_db\n", columns("ours"), columns("opj"));
     for r in summary {
-        let gap = r.opj.map_or(String::new(), |o| format!("{:.3}", r.ours.psnr_db - o.psnr_db));
+        let gap = r.opj.map_or(String::new(), |o| format!("{:.3}", r.ours.psnr_db() - o.psnr_db()));
         s += &format!("{},{},{},{gap}\n", r.rate, cells(Some(r.ours), pixels), cells(r.opj, pixels));
     }
     std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
@@ -284,7 +306,7 @@ fn table(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64)
             "  {:>6} | {:>10.3} {:>9.2} {:>7.0} {:>7.0} |",
             r.rate,
             o.bytes as f64 * 8.0 / pixels,
-            o.psnr_db,
+            o.psnr_db(),
             o.encode_us,
             o.decode_us
         );
@@ -292,10 +314,10 @@ fn table(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64)
             Some(j) => format!(
                 " {:>13.3} {:>9.2} {:>7.0} {:>7.0} | {:>+7.2}\n",
                 j.bytes as f64 * 8.0 / pixels,
-                j.psnr_db,
+                j.psnr_db(),
                 j.encode_us,
                 j.decode_us,
-                o.psnr_db - j.psnr_db
+                o.psnr_db() - j.psnr_db()
             ),
             None => format!(" {:>13} {:>9} {:>7} {:>7} | {:>7}\n", "-", "-", "-", "-", "-"),
         };
@@ -318,7 +340,12 @@ fn plot(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64) 
     ]
     .into_iter()
     .map(|(color, name, samples)| {
-        let points = samples.iter().flatten().map(|s| (s.bytes as f64 * 8.0 / pixels, s.psnr_db)).collect();
+        let points = samples
+            .iter()
+            .flatten()
+            .map(|s| (s.bytes as f64 * 8.0 / pixels, s.psnr_db()))
+            .filter(|p| p.1.is_finite())
+            .collect();
         (color, name, points)
     })
     .collect();

@@ -253,8 +253,9 @@ impl Planes {
         let c = class(band.orientation);
         if !self.band_live[b] {
             let any = || {
-                (band.y0..band.y0 + band.height)
-                    .any(|y| self.magnitude[y * w + band.x0..y * w + band.x0 + band.width].iter().any(|m| m >> plane != 0))
+                (band.y0..band.y0 + band.height).any(|y| {
+                    self.magnitude[y * w + band.x0..y * w + band.x0 + band.width].iter().any(|m| m >> plane != 0)
+                })
             };
             if !coder.code(&mut ctx.band[c], any)? {
                 return Ok(());

@@ -32,7 +32,13 @@ pub fn level_size(width: usize, height: usize, level: usize) -> (usize, usize) {
 /// Reflects an index into `0..n` (whole-sample symmetric: -1 → 1, n → n - 2).
 fn mirror(i: isize, n: usize) -> usize {
     let n = n as isize;
-    let j = if i < 0 { -i } else if i >= n { 2 * (n - 1) - i } else { i };
+    let j = if i < 0 {
+        -i
+    } else if i >= n {
+        2 * (n - 1) - i
+    } else {
+        i
+    };
     j.clamp(0, n - 1) as usize
 }
 

@@ -9,8 +9,15 @@ fn scene(w: usize, h: usize, seed: u64) -> Vec<u8> {
         s ^= s << 17;
         s
     };
-    let rocks: Vec<(f64, f64, f64)> =
-        (0..12).map(|_| ((rand() % w as u64) as f64, (h / 2) as f64 + (rand() % (h as u64 / 2).max(1)) as f64, 2.0 + (rand() % 9) as f64)).collect();
+    let rocks: Vec<(f64, f64, f64)> = (0..12)
+        .map(|_| {
+            (
+                (rand() % w as u64) as f64,
+                (h / 2) as f64 + (rand() % (h as u64 / 2).max(1)) as f64,
+                2.0 + (rand() % 9) as f64,
+            )
+        })
+        .collect();
     let mut px = vec![0u8; w * h];
     for y in 0..h {
         for x in 0..w {
@@ -93,7 +100,10 @@ fn odd_and_tiny_sizes_round_trip() {
 
 #[test]
 fn bad_input_is_a_typed_error() {
-    assert_eq!(encode(&[0; 10], 4, 4, 100), Err(CodecError::SizeMismatch { width: 4, height: 4, expected: 16, found: 10 }));
+    assert_eq!(
+        encode(&[0; 10], 4, 4, 100),
+        Err(CodecError::SizeMismatch { width: 4, height: 4, expected: 16, found: 10 })
+    );
     assert_eq!(encode(&[], 0, 4, 100), Err(CodecError::BadSize { width: 0, height: 4 }));
     assert_eq!(encode(&[0; 16], 4, 4, 5), Err(CodecError::BudgetTooSmall { budget: 5 }));
     assert_eq!(decode(&[1, 2, 3]), Err(CodecError::TruncatedHeader { found: 3 }));
