@@ -7,7 +7,8 @@
 //! include starting a process and reading and writing files; ours are the
 //! library calls alone. Without the tools the OpenJPEG columns stay empty.
 
-use std::io::Write;
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 use std::time::Instant;
@@ -212,9 +213,7 @@ fn read_pgm(path: &Path) -> anyhow::Result<Vec<u8>> {
     }
     let number = |k: usize| fields.get(k).and_then(|f| f.parse::<usize>().ok());
     match (fields.first().map(String::as_str), number(1), number(2), number(3)) {
-        (Some("P5"), Some(w), Some(h), Some(255)) if data.len() > i && data.len() - i - 1 >= w * h => {
-            Ok(data[i + 1..i + 1 + w * h].to_vec())
-        }
+        (Some("P5"), Some(w), Some(h), Some(255)) if data.len() - i > w * h => Ok(data[i + 1..i + 1 + w * h].to_vec()),
         _ => bail!("{} is not an 8-bit binary PGM", path.display()),
     }
 }
@@ -274,8 +273,9 @@ fn columns(prefix: &str) -> String {
 fn write_views_csv(path: &PathBuf, rows: &[Row], pixels: f64) -> anyhow::Result<()> {
     let mut s = format!("view,x_m,y_m,heading_deg,target_bpp,{},{}\n", columns("ours"), columns("opj"));
     for r in rows {
-        s += &format!(
-            "{},{:.1},{:.1},{:.1},{},{},{}\n",
+        let _ = writeln!(
+            s,
+            "{},{:.1},{:.1},{:.1},{},{},{}",
             r.view,
             r.pose[0],
             r.pose[1],
@@ -292,7 +292,7 @@ fn write_summary_csv(path: &PathBuf, summary: &[RateSummary], pixels: f64) -> an
     let mut s = format!("target_bpp,{},{},psnr_gap_db\n", columns("ours"), columns("opj"));
     for r in summary {
         let gap = r.opj.map_or(String::new(), |o| format!("{:.3}", r.ours.psnr_db() - o.psnr_db()));
-        s += &format!("{},{},{},{gap}\n", r.rate, cells(Some(r.ours), pixels), cells(r.opj, pixels));
+        let _ = writeln!(s, "{},{},{},{gap}", r.rate, cells(Some(r.ours), pixels), cells(r.opj, pixels));
     }
     std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
 }
@@ -302,7 +302,8 @@ fn table(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64)
     s += "  target |  ours: bpp   PSNR dB  enc us  dec us | OpenJPEG: bpp   PSNR dB  enc us  dec us |  gap dB\n";
     for r in summary {
         let o = r.ours;
-        s += &format!(
+        let _ = write!(
+            s,
             "  {:>6} | {:>10.3} {:>9.2} {:>7.0} {:>7.0} |",
             r.rate,
             o.bytes as f64 * 8.0 / pixels,
@@ -310,7 +311,7 @@ fn table(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64)
             o.encode_us,
             o.decode_us
         );
-        s += &match r.opj {
+        s += match r.opj {
             Some(j) => format!(
                 " {:>13.3} {:>9.2} {:>7.0} {:>7.0} | {:>+7.2}\n",
                 j.bytes as f64 * 8.0 / pixels,
@@ -320,7 +321,8 @@ fn table(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64)
                 o.psnr_db() - j.psnr_db()
             ),
             None => format!(" {:>13} {:>9} {:>7} {:>7} | {:>7}\n", "-", "-", "-", "-", "-"),
-        };
+        }
+        .as_str();
     }
     s
 }
@@ -330,11 +332,14 @@ const OPJ: Rgb = [40, 110, 200];
 const INK: Rgb = [30, 30, 30];
 const GRID: Rgb = [225, 225, 225];
 
+/// A codec's colour, name and (bits per pixel, PSNR dB) points.
+type Curve = (Rgb, &'static str, Vec<(f64, f64)>);
+
 /// PSNR against actual bits per pixel, one curve per codec.
 fn plot(summary: &[RateSummary], views: usize, w: usize, h: usize, pixels: f64) -> Canvas {
     let (width, height, left, top, plot_w, plot_h) = (640, 420, 60, 50, 550, 320);
     let mut c = Canvas::new(width, height, [255, 255, 255]);
-    let curves: Vec<(Rgb, &str, Vec<(f64, f64)>)> = [
+    let curves: Vec<Curve> = [
         (OURS, "ours (9/7 + context bit planes)", summary.iter().map(|r| Some(r.ours)).collect::<Vec<_>>()),
         (OPJ, "OpenJPEG opj_compress -I", summary.iter().map(|r| r.opj).collect()),
     ]

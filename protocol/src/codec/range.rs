@@ -173,7 +173,7 @@ mod tests {
                 s ^= s << 13;
                 s ^= s >> 7;
                 s ^= s << 17;
-                ((s >> 8) as usize % 3, s % one_in == 0)
+                ((s >> 8) as usize % 3, s.is_multiple_of(one_in))
             })
             .collect()
     }
