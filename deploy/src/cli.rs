@@ -51,6 +51,11 @@ pub enum Command {
     /// Train and evaluate the visual brain at several vector lengths; writes sweep.csv and sweep.png.
     #[command(after_help = "Examples:\n  bismarc sweep-vector --out sweep/")]
     SweepVector(SweepArgs),
+    /// Compare the scout's image codec with OpenJPEG on rendered rover views (PSNR at 0.25–2 bpp, times).
+    #[command(
+        after_help = "Examples:\n  bismarc codec-bench --out /tmp/codec   # writes codec.csv, codec_views.csv, codec.png"
+    )]
+    CodecBench(CodecBenchArgs),
     /// Internal: a subscriber process of the raw iceoryx2 fan-out benchmark.
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -225,6 +230,22 @@ pub struct FfhArgs {
     /// Which hierarchy.
     #[arg(long, value_enum, default_value = "find-cache")]
     pub graph: FfhGraph,
+}
+
+#[derive(Debug, Args)]
+pub struct CodecBenchArgs {
+    /// Folder for codec.csv (means per rate), codec_views.csv (every view) and codec.png.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Mission seed: the world the views are rendered in, and their poses.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Fleet config (TOML). Default: the paper's settings.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Number of rover views.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub views: u32,
 }
 
 #[derive(Debug, Args)]

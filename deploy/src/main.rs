@@ -8,6 +8,7 @@ use clap::Parser;
 mod bench;
 mod cli;
 mod ffh_cmd;
+mod codec_bench;
 mod fleet_config;
 mod run;
 mod summary;
@@ -35,6 +36,7 @@ fn main() -> ExitCode {
         },
         Command::Train(args) => train::run(&args),
         Command::SweepVector(args) => sweep::run(&args),
+        Command::CodecBench(args) => codec_bench::run(&args),
         Command::BenchEcho(args) => match bench::echo(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
