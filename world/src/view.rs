@@ -140,3 +140,87 @@ impl Cameras {
         self.goal.render_mono(&scene, x_m, y_m, heading_rad, &mut self.goal_image);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// This thread's CPU time, nanoseconds: the machine is shared, and wall time counts the others' turns.
+    #[allow(unsafe_code)]
+    fn thread_cpu_ns() -> u64 {
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: `ts` is a valid, writable timespec for the call's duration.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &raw mut ts) };
+        assert_eq!(rc, 0, "clock_gettime");
+        ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+    }
+
+    /// CPU µs per stereo pair and per goal image at the bench's poses (`bismarc bench --only render`), best
+    /// of `BISMARC_ROUNDS` rounds (30). With `BISMARC_RENDER_REF=<file>` the stereo frames are written to the
+    /// file if it does not exist, else compared with it (how many pixels differ, and by how much at most).
+    #[test]
+    #[ignore = "timing: run with --ignored --nocapture in a release build"]
+    fn bench_poses_cpu_time() {
+        let config = protocol::config::MissionConfig::default();
+        let terrain = Terrain::new(&config.terrain).expect("default terrain");
+        let size = terrain.size_m();
+        let poses: Vec<(f64, f64, f64)> = (0..40)
+            .map(|k| {
+                let f = f64::from(k);
+                (size * (0.2 + 0.6 * (f * 0.37).fract()), size * (0.2 + 0.6 * (f * 0.61).fract()), f * 0.7)
+            })
+            .collect();
+        let mut rocks = Vec::new();
+        let scenes: Vec<WorldScene<'_>> =
+            poses.iter().map(|&(x, y, h)| WorldScene::around(&terrain, x, y, h, &[], &mut rocks)).collect();
+        let objects: usize = scenes.iter().map(WorldScene::object_count).sum();
+        let (stereo_model, goal_model) = (CameraModel::stereo(), CameraModel::goal());
+        let mut stereo = Renderer::new(stereo_model);
+        let mut goal = Renderer::new(goal_model);
+        let mut frames = vec![0u8; poses.len() * 2 * stereo_model.image_len()];
+        let mut goal_out = vec![0u8; goal_model.image_len()];
+        let rounds: usize = std::env::var("BISMARC_ROUNDS").ok().and_then(|s| s.parse().ok()).unwrap_or(30);
+        let (mut best_stereo, mut best_goal) = (f64::INFINITY, f64::INFINITY);
+        let mut all = Vec::new();
+        for _ in 0..=rounds {
+            let t0 = thread_cpu_ns();
+            for (frame, (scene, &(x, y, h))) in
+                frames.chunks_exact_mut(2 * stereo_model.image_len()).zip(scenes.iter().zip(&poses))
+            {
+                stereo.render_stereo(scene, x, y, h, frame);
+            }
+            let t1 = thread_cpu_ns();
+            for (scene, &(x, y, h)) in scenes.iter().zip(&poses) {
+                goal.render_mono(scene, x, y, h, &mut goal_out);
+            }
+            let t2 = thread_cpu_ns();
+            let per = |a: u64, b: u64| (b - a) as f64 / 1e3 / poses.len() as f64;
+            all.push(per(t0, t1));
+            best_stereo = best_stereo.min(per(t0, t1));
+            best_goal = best_goal.min(per(t1, t2));
+        }
+        all.sort_by(f64::total_cmp);
+        println!(
+            "stereo pair: {best_stereo:.1} µs CPU (best of {rounds}), median {:.1}; goal camera {best_goal:.1} µs; \
+             {:.0} objects per view",
+            all[all.len() / 2],
+            objects as f64 / poses.len() as f64
+        );
+        if let Some(path) = std::env::var_os("BISMARC_RENDER_REF") {
+            if let Ok(reference) = std::fs::read(&path) {
+                assert_eq!(reference.len(), frames.len(), "reference of another size");
+                let diffs: Vec<u8> = reference.iter().zip(&frames).map(|(a, b)| a.abs_diff(*b)).collect();
+                let changed = diffs.iter().filter(|&&d| d > 0).count();
+                let large = diffs.iter().filter(|&&d| d > 8).count();
+                let max = diffs.iter().copied().max().unwrap_or(0);
+                println!(
+                    "vs reference: {changed} of {} pixels differ ({:.3} %), {large} by more than 8, at most {max}",
+                    frames.len(),
+                    100.0 * changed as f64 / frames.len() as f64
+                );
+            } else {
+                std::fs::write(&path, &frames).expect("write the reference");
+            }
+        }
+    }
+}
