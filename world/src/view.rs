@@ -8,8 +8,9 @@ use crate::terrain::{Rock, Terrain};
 const ROCK_RANGE_M: f64 = 25.0;
 /// Rocks smaller than this are left out of a view.
 const MIN_ROCK_DIAMETER_M: f64 = 0.15;
-/// A rock is drawn when it spans at least this many radians (≈ 3 pixels of the 130° camera).
-const MIN_ROCK_ANGLE_RAD: f64 = 0.025;
+/// A rock is drawn when it spans at least this many radians: 3 pixels at the centre of the 130° camera
+/// (f ≈ 60 px). Smaller ones are specks stereo cannot match, and each costs the renderer a cut per column.
+const MIN_ROCK_ANGLE_RAD: f64 = 0.05;
 
 /// The terrain plus the objects standing on it, seen from one place.
 pub struct WorldScene<'a> {
@@ -180,6 +181,8 @@ mod tests {
         let mut frames = vec![0u8; poses.len() * 2 * stereo_model.image_len()];
         let mut goal_out = vec![0u8; goal_model.image_len()];
         let rounds: usize = std::env::var("BISMARC_ROUNDS").ok().and_then(|s| s.parse().ok()).unwrap_or(30);
+        // BISMARC_STEREO_ONLY: leave the goal camera out (for a profile of the pair alone).
+        let stereo_only = std::env::var_os("BISMARC_STEREO_ONLY").is_some();
         let (mut best_stereo, mut best_goal) = (f64::INFINITY, f64::INFINITY);
         let mut all = Vec::new();
         for _ in 0..=rounds {
@@ -190,7 +193,7 @@ mod tests {
                 stereo.render_stereo(scene, x, y, h, frame);
             }
             let t1 = thread_cpu_ns();
-            for (scene, &(x, y, h)) in scenes.iter().zip(&poses) {
+            for (scene, &(x, y, h)) in scenes.iter().zip(&poses).take(if stereo_only { 0 } else { poses.len() }) {
                 goal.render_mono(scene, x, y, h, &mut goal_out);
             }
             let t2 = thread_cpu_ns();
