@@ -84,6 +84,24 @@ impl Columns {
     }
 }
 
+impl Columns {
+    /// Each column's first drawn row (rows above it are still open).
+    pub(super) fn ybufs(&self) -> impl Iterator<Item = i32> + '_ {
+        self.states.iter().map(|s| s.ybuf)
+    }
+
+    /// After [`Self::reset`]: starts column u with rows from `ybufs[u]` down drawn already, and the
+    /// previous ring's samples at `rows`, `shades` (the march then goes on from a later ring).
+    pub(super) fn resume(&mut self, ybufs: impl Iterator<Item = i32>, rows: &[f32], shades: &[f32]) {
+        for (state, ybuf) in self.states.iter_mut().zip(ybufs) {
+            state.set_ybuf(ybuf);
+        }
+        let width = self.states.len();
+        self.previous_rows.copy_from_slice(&rows[..width]);
+        self.previous_shades.copy_from_slice(&shades[..width]);
+    }
+}
+
 /// The ground cache and frame values a march reads.
 pub(super) struct Ground<'a> {
     /// Per ring and cache column: screen row of the ground, and its lit shade.
@@ -96,6 +114,13 @@ pub(super) struct Ground<'a> {
 
 /// Draws every column into `pixels` (column-major, top first).
 pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
+    march_rings(ground, columns, hits, pixels);
+    finish(ground, columns, hits, pixels);
+}
+
+/// Draws the rings `ground.steps` (and the objects entered on the way), stopping early once no
+/// later ring can fill anything; the columns are left open for more (`finish`, `finish_objects`).
+pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
     let width = columns.states.len();
     let height = ground.sky.len();
     for step in ground.steps {
@@ -141,10 +166,30 @@ pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pi
             break;
         }
     }
+}
+
+/// Ends every column: the objects beyond the last ring marched, the haze down to the horizon, the sky.
+pub(super) fn finish(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
+    let height = ground.sky.len();
     let last = columns.previous_rows.iter().zip(&columns.previous_shades);
     for ((state, (&row, &shade)), column) in columns.states.iter_mut().zip(last).zip(pixels.chunks_exact_mut(height)) {
-        finish(ground, state, Sample { row, shade }, hits, column);
+        finish_column(ground, state, Sample { row, shade }, hits, column);
     }
+}
+
+/// Draws every column's objects not reached by the march (those beyond its last ring), nothing else.
+pub(super) fn finish_objects(columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
+    let height = pixels.len() / columns.states.len().max(1);
+    for (state, column) in columns.states.iter_mut().zip(pixels.chunks_exact_mut(height)) {
+        draw_remaining_objects(state, hits, column);
+    }
+}
+
+fn draw_remaining_objects(state: &mut ColumnState, hits: &[Hit], pixels: &mut [u8]) {
+    for hit in &hits[state.next_hit..state.end_hit] {
+        state.set_ybuf(state.ybuf.min(draw_object(pixels, hit, state.ybuf)));
+    }
+    state.next_hit = state.end_hit;
 }
 
 /// The highest row any column still fills below (−∞ when all are full).
@@ -196,10 +241,8 @@ fn advance_with_objects(
 }
 
 /// Objects beyond the last ring, the haze out to the horizon, the sky.
-fn finish(ground: &Ground<'_>, state: &mut ColumnState, last: Sample, hits: &[Hit], pixels: &mut [u8]) {
-    for hit in &hits[state.next_hit..state.end_hit] {
-        state.set_ybuf(state.ybuf.min(draw_object(pixels, hit, state.ybuf)));
-    }
+fn finish_column(ground: &Ground<'_>, state: &mut ColumnState, last: Sample, hits: &[Hit], pixels: &mut [u8]) {
+    draw_remaining_objects(state, hits, pixels);
     let horizon = first_row(ground.horizon_row);
     if horizon < state.ybuf && last.row.is_finite() {
         fill_ground(pixels, horizon, state.ybuf, last, last);

@@ -19,6 +19,9 @@ struct InView {
     lo: f32,
     hi: f32,
     shift_per_m: f32,
+    /// Forward depths the footprint spans.
+    near_m: f32,
+    far_m: f32,
 }
 
 /// The per-frame object index; its buffers are reused from frame to frame.
@@ -70,6 +73,8 @@ impl ObjectIndex {
                 lo: span.lo as f32,
                 hi: span.hi as f32,
                 shift_per_m: span.shift_per_m as f32,
+                near_m: (depth - reach) as f32,
+                far_m: (depth + reach) as f32,
             });
         }
         self.in_view.sort_unstable_by(|a, b| {
@@ -80,19 +85,25 @@ impl ObjectIndex {
     /// Fills `hits` with the objects the columns (rays `rays`) of the
     /// camera `offset_m` to the right of the pair's centre cut, column by
     /// column, nearest entry first within a column; `hit_ends[u]` is where
-    /// column u's hits end (they start at the previous column's end).
+    /// column u's hits end (they start at the previous column's end). Only
+    /// hits entered at depths within `after_m < Z ≤ up_to_m` are kept.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn hits(
         &mut self,
         rays: &[Ray],
         offset_m: f32,
         basis: &Basis,
         optics: &Optics,
+        (after_m, up_to_m): (f32, f32),
         hits: &mut Vec<Hit>,
         hit_ends: &mut [usize],
     ) {
         self.unsorted.clear();
         hit_ends.fill(0);
         for o in &self.in_view {
+            if o.far_m <= after_m || o.near_m > up_to_m {
+                continue;
+            }
             // This camera sees the object moved by −offset·f/Z ≤ that of its nearest point.
             let shift = -offset_m * o.shift_per_m;
             let (lo, hi) = (o.lo + shift.min(0.0) - 0.5, o.hi + shift.max(0.0) - 0.5);
@@ -101,7 +112,9 @@ impl ObjectIndex {
             let last = if hi > 0.0 { hi as usize + usize::from(((hi as usize) as f32) < hi) } else { 0 };
             let last = last.min(o.last_column);
             for (u, ray) in rays.iter().enumerate().take(last + 1).skip(first) {
-                if let Some(hit) = shapes::hit_ray(&o.placed, offset_m, ray, basis, optics) {
+                if let Some(hit) = shapes::hit_ray(&o.placed, offset_m, ray, basis, optics)
+                    .filter(|h| h.depth_m > after_m && h.depth_m <= up_to_m)
+                {
                     self.unsorted.push((u, hit));
                     hit_ends[u] += 1;
                 }
@@ -219,7 +232,8 @@ mod tests {
         let optics = Optics { focal_px: model.focal_px() as f32, horizon_row: 50.0, haze_half_m: 40.0 };
         let (mut hits, mut ends) = (Vec::new(), vec![0; model.width]);
         let rays: Vec<Ray> = (0..model.width).map(|u| Ray::new((u as f32 + 0.5 - 128.0) / optics.focal_px)).collect();
-        index.hits(&rays, 0.0, &Basis::from_heading(0.0), &optics, &mut hits, &mut ends);
+        let all = (f32::NEG_INFINITY, f32::INFINITY);
+        index.hits(&rays, 0.0, &Basis::from_heading(0.0), &optics, all, &mut hits, &mut ends);
         assert_eq!(ends[0], 0, "nothing in the first column");
         let depths: Vec<f32> = hits[ends[126]..ends[127]].iter().map(|h| h.depth_m).collect();
         assert_eq!(depths.len(), 2);

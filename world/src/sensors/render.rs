@@ -18,6 +18,12 @@
 //! no later ring or object can rise above the y-buffers; the rest down to
 //! the horizon is haze, and above it is sky.
 //!
+//! A stereo pair marches its near rings per camera, then the far rings
+//! (from 6 m, where the disparity is under half a pixel) once from the
+//! pair's centre, wherever either camera's columns are still open, and each
+//! camera copies that far field above its own y-buffers: the far march and
+//! the far objects' cuts are done once instead of twice.
+//!
 //! Cost: the scene is asked for [`Renderer::ground_samples_per_frame`] ground
 //! points per frame (about 10,800 for the stereo pair in 57 rings, 8,600 for
 //! the goal camera in 82), one [`Scene::ground_line`] call per ring. Rings
@@ -27,7 +33,9 @@
 //! column.
 
 use super::camera::{CameraModel, ViewPose};
-use super::march::{first_row, march, max, max_by_lanes, min, transpose, Columns, Ground, Step};
+use super::march::{
+    finish, finish_objects, first_row, march, march_rings, max, max_by_lanes, min, transpose, Columns, Ground, Step,
+};
 use super::objects::ObjectIndex;
 use super::scene::Scene;
 use super::shapes::{Basis, Hit, Optics, Ray};
@@ -94,6 +102,16 @@ pub struct Renderer {
     /// `reach[k]`: the first pixel row any ring from k on can fill (`i32::MAX` past the end).
     reach: Vec<i32>,
     steps: Vec<Step>,
+    /// A pair draws rings from this one on once, from its centre, for both cameras (`rings.len()` for
+    /// a single camera): their disparity is under half a pixel (0.5 px at 6 m for the pair).
+    far_ring: usize,
+    /// The centre camera's steps over those rings, its march state and its far field's pixels; the
+    /// right camera's march state and pixels (the left one's are `columns_state` and `columns`).
+    far_steps: Vec<Step>,
+    far_state: Columns,
+    far_columns: Vec<u8>,
+    right_state: Columns,
+    right_columns: Vec<u8>,
     objects: ObjectIndex,
     /// This frame's object hits, column by column, where each column's end, and the march state.
     hits: Vec<Hit>,
@@ -153,6 +171,11 @@ impl Renderer {
             depth_m *= 1.0 + spacing;
         }
         let cache_columns = rings.iter().map(|r| r.last_column + 1).max().unwrap_or(0);
+        let far_ring = if model.baseline_m > 0.0 {
+            rings.iter().position(|r| r.depth_m / focal_px >= FAR_COLUMN_M).unwrap_or(rings.len()).max(1)
+        } else {
+            rings.len()
+        };
         let half_width = model.width as f64 / 2.0;
         let rays = (0..model.width).map(|u| Ray::new(((u as f64 + 0.5 - half_width) / focal_px) as f32)).collect();
         let n = rings.len();
@@ -170,6 +193,12 @@ impl Renderer {
             line_shades: vec![0; cache_columns],
             reach: vec![i32::MAX; n + 1],
             steps: vec![Step::default(); n],
+            far_ring,
+            far_steps: vec![Step::default(); n - far_ring.min(n)],
+            far_state: Columns::new(model.width),
+            far_columns: vec![0; model.width * model.height],
+            right_state: Columns::new(model.width),
+            right_columns: vec![0; model.width * model.height],
             rings,
             objects: ObjectIndex::new(model.width),
             hits: Vec::new(),
@@ -208,8 +237,12 @@ impl Renderer {
         let half_baseline = (0.5 * self.model.baseline_m) as f32;
         let frame = self.prepare(scene, pose);
         let (left, right) = out.split_at_mut(len);
-        self.draw(&frame, -half_baseline, left);
-        self.draw(&frame, half_baseline, right);
+        if self.far_ring < self.rings.len() {
+            self.draw_pair(&frame, half_baseline, left, right);
+        } else {
+            self.draw(&frame, -half_baseline, left);
+            self.draw(&frame, half_baseline, right);
+        }
     }
 
     /// [`Self::render_mono`] with the body pitched on the terrain.
@@ -304,10 +337,10 @@ impl Renderer {
         }
     }
 
-    /// Draws the camera `offset_m` to the right of the pair's centre.
-    fn draw(&mut self, frame: &Frame, offset_m: f32, image: &mut [u8]) {
+    /// This camera's steps over the rings from `first` on (`steps`, as many as there are).
+    fn steps_for(&self, offset_m: f32, first: usize, steps: &mut [Step]) {
         let nc = self.cache_columns;
-        for (k, (step, ring)) in self.steps.iter_mut().zip(&self.rings).enumerate() {
+        for ((k, step), ring) in steps.iter_mut().enumerate().map(|(i, s)| (first + i, s)).zip(&self.rings[first..]) {
             // This camera's column u at this depth is the centre's column u + offset·f/Z:
             // `at` ≥ 0 (the margin covers the largest shift), so truncation is the floor.
             let at = self.margin as f32 + offset_m * ring.rows_per_m;
@@ -318,8 +351,16 @@ impl Renderer {
                 reach_after: self.reach[k + 1],
             };
         }
+    }
+
+    /// Draws the camera `offset_m` to the right of the pair's centre.
+    fn draw(&mut self, frame: &Frame, offset_m: f32, image: &mut [u8]) {
+        let mut steps = std::mem::take(&mut self.steps);
+        self.steps_for(offset_m, 0, &mut steps);
+        self.steps = steps;
         let height = self.model.height;
-        self.objects.hits(&self.rays, offset_m, &frame.basis, &frame.optics, &mut self.hits, &mut self.hit_ends);
+        let all = (f32::NEG_INFINITY, f32::INFINITY);
+        self.objects.hits(&self.rays, offset_m, &frame.basis, &frame.optics, all, &mut self.hits, &mut self.hit_ends);
         self.columns_state.reset(height, &self.hits, &self.hit_ends);
         let ground = Ground {
             rows: &self.rows,
@@ -330,6 +371,74 @@ impl Renderer {
         };
         march(&ground, &mut self.columns_state, &self.hits, &mut self.columns);
         transpose(&self.columns, height, image);
+    }
+
+    /// Draws the pair (cameras ∓`half_baseline_m` from the centre): each camera its near rings and
+    /// the objects entered there, then the far field once from the centre, where any camera is open.
+    fn draw_pair(&mut self, frame: &Frame, half_baseline_m: f32, left: &mut [u8], right: &mut [u8]) {
+        let (height, far) = (self.model.height, self.far_ring);
+        let split_m = self.rings[far - 1].depth_m as f32;
+        let mut steps = std::mem::take(&mut self.steps);
+        let mut far_steps = std::mem::take(&mut self.far_steps);
+        for offset_m in [-half_baseline_m, half_baseline_m] {
+            self.steps_for(offset_m, 0, &mut steps[..far]);
+            let near = (f32::NEG_INFINITY, split_m);
+            self.objects.hits(
+                &self.rays,
+                offset_m,
+                &frame.basis,
+                &frame.optics,
+                near,
+                &mut self.hits,
+                &mut self.hit_ends,
+            );
+            let (state, pixels) = if offset_m < 0.0 {
+                (&mut self.columns_state, &mut self.columns)
+            } else {
+                (&mut self.right_state, &mut self.right_columns)
+            };
+            state.reset(height, &self.hits, &self.hit_ends);
+            let ground = Ground {
+                rows: &self.rows,
+                shades: &self.shades,
+                steps: &steps[..far],
+                horizon_row: frame.optics.horizon_row,
+                sky: &self.sky,
+            };
+            march_rings(&ground, state, &self.hits, pixels);
+            finish_objects(state, &self.hits, pixels);
+        }
+        self.steps_for(0.0, far, &mut far_steps);
+        let beyond = (split_m, f32::INFINITY);
+        self.objects.hits(&self.rays, 0.0, &frame.basis, &frame.optics, beyond, &mut self.hits, &mut self.hit_ends);
+        self.far_state.reset(height, &self.hits, &self.hit_ends);
+        // Open wherever either camera is, with the centre's samples of the last near ring behind.
+        let open = self.columns_state.ybufs().zip(self.right_state.ybufs()).map(|(l, r)| l.max(r));
+        let behind = (far - 1) * self.cache_columns + self.margin;
+        self.far_state.resume(open, &self.rows[behind..], &self.shades[behind..]);
+        let ground = Ground {
+            rows: &self.rows,
+            shades: &self.shades,
+            steps: &far_steps,
+            horizon_row: frame.optics.horizon_row,
+            sky: &self.sky,
+        };
+        march_rings(&ground, &mut self.far_state, &self.hits, &mut self.far_columns);
+        finish(&ground, &mut self.far_state, &self.hits, &mut self.far_columns);
+        self.steps = steps;
+        self.far_steps = far_steps;
+        let far_columns = self.far_columns.chunks_exact(height);
+        for (state, pixels, image) in
+            [(&self.columns_state, &mut self.columns, left), (&self.right_state, &mut self.right_columns, right)]
+        {
+            for ((column, far_column), ybuf) in
+                pixels.chunks_exact_mut(height).zip(far_columns.clone()).zip(state.ybufs())
+            {
+                let open = ybuf.max(0) as usize;
+                column[..open].copy_from_slice(&far_column[..open]);
+            }
+            transpose(pixels, height, image);
+        }
     }
 }
 
