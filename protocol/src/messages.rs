@@ -120,20 +120,46 @@ pub enum RadioMessage {
         #[serde(with = "serde_bytes")]
         data: Vec<u8>,
     },
+    /// A message its sender retransmits until its destination acknowledges
+    /// it (see [`RadioMessage::reliable`]): `id` counts per sender, `data` is
+    /// the message's own encoding. Added and removed by [`crate::link::Radio`].
+    Reliable {
+        id: u16,
+        #[serde(with = "serde_bytes")]
+        data: Vec<u8>,
+    },
+    /// Receipt of reliable message `id` of participant `to`.
+    Ack { to: u8, id: u16 },
 }
 
 impl RadioMessage {
+    /// Whether losing this message would stall the mission, so that it is
+    /// acknowledged and retransmitted: a found cache, an acquisition, a
+    /// return (all for mission control) and a dispatch order (for its rover).
+    /// Beacons and heartbeats repeat anyway; images and paths are replaced.
+    pub fn reliable(&self) -> bool {
+        matches!(
+            self,
+            RadioMessage::CacheFound { .. }
+                | RadioMessage::Acquisition { .. }
+                | RadioMessage::Return { .. }
+                | RadioMessage::Dispatch { .. }
+        )
+    }
+
     /// The link priority class this message rides in.
     pub fn class(&self) -> MessageClass {
         match self {
-            RadioMessage::Heartbeat { .. } | RadioMessage::Impatience { .. } | RadioMessage::Takeover { .. } => {
-                MessageClass::Control
-            }
+            RadioMessage::Heartbeat { .. }
+            | RadioMessage::Impatience { .. }
+            | RadioMessage::Takeover { .. }
+            | RadioMessage::Ack { .. } => MessageClass::Control,
             RadioMessage::Beacon { .. }
             | RadioMessage::CacheFound { .. }
             | RadioMessage::Acquisition { .. }
             | RadioMessage::Return { .. }
-            | RadioMessage::Dispatch { .. } => MessageClass::Beacon,
+            | RadioMessage::Dispatch { .. }
+            | RadioMessage::Reliable { .. } => MessageClass::Beacon,
             RadioMessage::Path { .. } | RadioMessage::MapDelta { .. } => MessageClass::PathMap,
             RadioMessage::Image { .. } => MessageClass::Image,
             RadioMessage::Fragment { class, .. } => *class,

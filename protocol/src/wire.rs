@@ -169,6 +169,8 @@ pub struct Brief {
     pub hints: Vec<CacheHint>,
     pub top_speed_mps: f32,
     pub beacon_period_ticks: u32,
+    /// How the radios acknowledge reliable messages (`[radio]` of the config).
+    pub ack: crate::link::AckParams,
 }
 
 /// What a participant's modem tells it each tick.

@@ -174,6 +174,7 @@ impl World {
                 .collect(),
             top_speed_mps: config.rover.top_speed_mps as f32,
             beacon_period_ticks: (config.rover.beacon_period_s / TICK_SECONDS).round().max(1.0) as u32,
+            ack: protocol::link::AckParams::new(&config.radio),
         };
         let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
         let vitals =

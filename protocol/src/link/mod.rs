@@ -8,9 +8,15 @@
 //! 4 CRC-32) and at most 2,043 data octets; longer messages are fragmented
 //! by the sender's [`Transmitter`] and put back together by a [`Reassembler`].
 //!
-//! The world applies this model as the ether, so no rover can exceed its rate.
+//! The world applies this model as the ether, so no rover can exceed its rate,
+//! and decides per receiver, through the [`Channel`], whether a frame arrives
+//! (range, terrain line of sight, seeded loss). Each participant talks
+//! through a [`Radio`], which acknowledges and retransmits the messages whose
+//! loss would stall the mission.
 
+mod channel;
 mod modem;
+mod radio;
 mod reassembly;
 mod transmitter;
 
@@ -18,9 +24,14 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-pub use modem::{Completed, Modem, Offered, QueueLimits, SERIES_TICKS};
+pub use channel::{Channel, Spot, SIGHT_STEP_M};
+pub use modem::{split_bits, Completed, Modem, Offered, QueueLimits, SERIES_TICKS};
+pub use radio::{Radio, RadioCounts};
 pub use reassembly::Reassembler;
 pub use transmitter::Transmitter;
+
+use crate::clock::TICK_SECONDS;
+use crate::config::RadioSection;
 
 /// Octets of framing per frame: 3 sync + 5 header + 4 CRC-32 (CCSDS Proximity-1 style).
 pub const FRAME_OVERHEAD: usize = 12;
@@ -58,4 +69,28 @@ pub struct LinkReport {
     /// Bits on the air ÷ (ticks × bits per tick).
     pub mean_utilization: f64,
     pub by_class: BTreeMap<String, LinkCounts>,
+}
+
+/// How every participant's [`Radio`] acknowledges: handed out in the brief.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AckParams {
+    /// Ticks a sender waits for an acknowledgement before it resends.
+    pub timeout_ticks: u32,
+    /// Resends before it gives the message up.
+    pub max_retries: u32,
+}
+
+impl Default for AckParams {
+    fn default() -> Self {
+        Self::new(&RadioSection::default())
+    }
+}
+
+impl AckParams {
+    pub fn new(radio: &RadioSection) -> Self {
+        Self {
+            timeout_ticks: (radio.ack_timeout_s / TICK_SECONDS).round().max(2.0) as u32,
+            max_retries: radio.max_retries,
+        }
+    }
 }

@@ -51,6 +51,26 @@ pub struct Completed {
     /// Tick it is delivered: the tick after its last bit.
     pub delivery_tick: u64,
     pub on_air_bytes: usize,
+    /// Bits sent in `air_tick`; the rest follow at the full rate, see [`split_bits`].
+    pub first_tick_bits: u64,
+}
+
+/// How a frame's bits spread over the ticks it is on the air: `first_tick_bits`
+/// at `air_tick` (what that tick's budget had left when the frame started),
+/// then `bits_per_tick` a tick until the last, which carries the rest. A frame
+/// is never preempted, so these are exactly the bits the modem counts.
+pub fn split_bits(
+    air_tick: u64,
+    first_tick_bits: u64,
+    total_bits: u64,
+    bits_per_tick: u64,
+) -> impl Iterator<Item = (u64, u64)> {
+    let first = first_tick_bits.min(total_bits);
+    let rest = total_bits - first;
+    let per = bits_per_tick.max(1);
+    std::iter::once((air_tick, first))
+        .chain((0..rest.div_ceil(per)).map(move |k| (air_tick + 1 + k, per.min(rest - k * per))))
+        .filter(|(_, b)| *b > 0)
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -66,6 +86,7 @@ struct OnAir {
     frame: Queued,
     air_tick: u64,
     bits_left: u64,
+    first_tick_bits: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -111,6 +132,11 @@ impl Modem {
             refused: 0,
             series: Vec::new(),
         }
+    }
+
+    /// Bits one tick carries.
+    pub fn bits_per_tick(&self) -> u64 {
+        self.bits_per_tick
     }
 
     /// Whether the sender should hold back beacon-class traffic (its queue is past the soft limit).
@@ -183,10 +209,13 @@ impl Modem {
                 let Some(frame) = self.queues[c].pop_front() else { break };
                 self.queued_bytes[c] -= frame.payload_len;
                 let bits = ((frame.payload_len + FRAME_OVERHEAD) * 8) as u64;
-                self.on_air = Some(OnAir { frame, air_tick: tick, bits_left: bits });
+                self.on_air = Some(OnAir { frame, air_tick: tick, bits_left: bits, first_tick_bits: 0 });
             }
             let Some(air) = self.on_air.as_mut() else { break };
             let chunk = air.bits_left.min(budget);
+            if air.air_tick == tick {
+                air.first_tick_bits = chunk;
+            }
             let bucket = (tick / SERIES_TICKS) as usize;
             if self.series.len() <= bucket {
                 self.series.resize(bucket + 1, [0; 4]);
@@ -204,6 +233,7 @@ impl Modem {
                     air_tick: air.air_tick,
                     delivery_tick: tick + 1,
                     on_air_bytes,
+                    first_tick_bits: air.first_tick_bits,
                 });
                 let counts = &mut self.counts[f.class as usize];
                 counts.frames += 1;
@@ -264,7 +294,14 @@ mod tests {
         let done = run(&mut m, 5);
         assert_eq!(
             done,
-            [Completed { id: 0, class: MessageClass::Beacon, air_tick: 5, delivery_tick: 6, on_air_bytes: 32 }]
+            [Completed {
+                id: 0,
+                class: MessageClass::Beacon,
+                air_tick: 5,
+                delivery_tick: 6,
+                on_air_bytes: 32,
+                first_tick_bits: 256
+            }]
         );
     }
 
@@ -309,5 +346,52 @@ mod tests {
         let mut m = Modem::new(1_000_000, QueueLimits::default());
         assert_eq!(m.offer(MessageClass::Image, MAX_FRAME_DATA + 1, None), Offered::Oversized);
         assert_eq!(m.report().dropped, 1);
+    }
+}
+
+#[cfg(test)]
+mod props {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    proptest! {
+        /// From the completed frames' stamps alone, `split_bits` gives back
+        /// every tick's bits: the same peak the modem reports, and no window
+        /// of 10 ticks over the rate.
+        #[test]
+        fn stamps_recount_the_peak(
+            rate in prop_oneof![Just(1_000_000u64), 20_000u64..400_000],
+            offers in proptest::collection::vec((0usize..4, 0usize..=MAX_FRAME_DATA, 0u64..3), 1..120),
+        ) {
+            let mut m = Modem::new(rate, QueueLimits::default());
+            let mut done = Vec::new();
+            let mut tick = 0;
+            for (class, len, gap) in &offers {
+                m.offer(MessageClass::ALL[*class], *len, None);
+                for _ in 0..=*gap {
+                    m.run_tick(tick, &mut done);
+                    tick += 1;
+                }
+            }
+            while m.queued_bytes() > 0 || m.on_air.is_some() {
+                m.run_tick(tick, &mut done);
+                tick += 1;
+            }
+            let mut bits = vec![0u64; tick as usize + 1];
+            for c in &done {
+                let total = (c.on_air_bytes * 8) as u64;
+                let split: Vec<_> = split_bits(c.air_tick, c.first_tick_bits, total, m.bits_per_tick()).collect();
+                prop_assert_eq!(split.iter().map(|s| s.1).sum::<u64>(), total);
+                prop_assert_eq!(split.last().map(|s| s.0 + 1), Some(c.delivery_tick));
+                for (t, b) in split {
+                    bits[t as usize] += b;
+                }
+            }
+            let peak = bits.windows(10).map(|w| w.iter().sum::<u64>()).chain([bits.iter().take(10).sum()]).max();
+            prop_assert_eq!(peak, Some(m.report().peak_bits_per_s));
+            prop_assert!(m.report().peak_bits_per_s <= rate);
+            prop_assert!(bits.iter().all(|b| *b <= m.bits_per_tick()));
+        }
     }
 }
