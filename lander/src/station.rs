@@ -13,7 +13,7 @@ use protocol::config::ParticipantSpec;
 use protocol::event::DeathCause;
 use protocol::event::EventKind;
 use protocol::fault::{Fault, FaultKind};
-use protocol::link::{Reassembler, Transmitter};
+use protocol::link::Radio;
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
@@ -58,8 +58,7 @@ pub struct Station {
     /// A retrieval rover that took the scout's search over, and whether it finished it.
     takeover: Option<(u8, bool)>,
     sent_home: bool,
-    radio: Transmitter,
-    receiver: Reassembler,
+    radio: Radio,
     events: Vec<EventKind>,
     /// Where orders for the supervisor go, if anywhere (not in the in-process twin).
     orders: Option<Sender<SupervisorOrder>>,
@@ -82,8 +81,7 @@ impl Station {
             activity: BTreeMap::new(),
             takeover: None,
             sent_home: false,
-            radio: Transmitter::default(),
-            receiver: Reassembler::default(),
+            radio: Radio::new(index, Role::Lander),
             events: Vec::new(),
             orders: None,
             faults: Vec::new(),
@@ -211,7 +209,7 @@ impl Station {
 
 impl Participant for Station {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
-        self.radio.clear();
+        self.radio.begin(tick);
         self.events.clear();
         self.retire.clear();
         for n in &tick.notices {
@@ -221,7 +219,7 @@ impl Participant for Station {
         self.inject_faults(tick.tick);
         let mut changed = false;
         for frame in &tick.radio_in {
-            if let Some(m) = self.receiver.accept(frame) {
+            if let Some(m) = self.radio.accept(frame) {
                 changed |= self.hear(frame.sender, m);
             }
         }

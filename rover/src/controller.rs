@@ -6,7 +6,7 @@
 //! rover waits for the lander's dispatch, fetches the cache and brings it home.
 
 use protocol::event::EventKind;
-use protocol::link::{Reassembler, Transmitter};
+use protocol::link::Radio;
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
@@ -50,8 +50,7 @@ pub struct Controller {
     task: Task,
     reported: Vec<bool>,
     activity: RoverActivity,
-    radio: Transmitter,
-    receiver: Reassembler,
+    radio: Radio,
     events: Vec<EventKind>,
     /// Retrieval rovers: the motivation to take over the scout's search.
     impatience: Impatience,
@@ -80,8 +79,7 @@ impl Controller {
             task: Task::Wait,
             reported: Vec::new(),
             activity: RoverActivity::Idle,
-            radio: Transmitter::default(),
-            receiver: Reassembler::default(),
+            radio: Radio::new(index, role),
             events: Vec::new(),
             impatience: Impatience::new(ImpatienceParams::default()),
             taken_by_other: false,
@@ -111,7 +109,7 @@ impl Controller {
     fn handle_radio(&mut self, tick: &Tick<'_>) {
         let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
-            let Some(message) = self.receiver.accept(frame) else { continue };
+            let Some(message) = self.radio.accept(frame) else { continue };
             match message {
                 RadioMessage::Beacon { role: Role::Scout, .. } => self.impatience.progress(now_s),
                 RadioMessage::CacheFound { cache, .. } => {
@@ -297,7 +295,7 @@ impl Controller {
 
 impl Participant for Controller {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
-        self.radio.clear();
+        self.radio.begin(tick);
         self.events.clear();
         if let Some(brief) = &tick.brief {
             self.reported = vec![false; brief.hints.len()];

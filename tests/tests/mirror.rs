@@ -1,7 +1,8 @@
 //! The zenoh radio mirror seen from outside: a Python client using
 //! eclipse-zenoh (not bismarc's code) subscribes before tick 0
 //! (`--wait-subscribers 1`) and counts, from the stamps alone, what every
-//! sender put on the air; it must equal the report.
+//! sender put on the air and its peak bits in any 1 s of simulated time; it
+//! must equal the report.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -40,5 +41,12 @@ fn an_outside_subscriber_counts_what_the_report_counts() {
             r["payload_bytes"].as_u64(),
             "{sender}: the attachment is the frame's bytes"
         );
+        assert_eq!(
+            counted[sender]["peak_bits_per_s"].as_u64(),
+            r["peak_bits_per_s"].as_u64(),
+            "{sender}: peak bits per 1-s window recomputed from the stamps"
+        );
+        assert!(r["peak_bits_per_s"].as_u64().unwrap_or(u64::MAX) <= 1_000_000, "{sender}");
+        assert_eq!(counted[sender]["lost"].as_u64(), Some(0), "{sender}: the default channel loses nothing");
     }
 }

@@ -2,6 +2,14 @@
 //! on `bismarc/<mission-id>/radio/<sender>` as one JSON stamp with the frame's
 //! bytes as attachment, so outside tools see the traffic live. It drops
 //! rather than slows the mission when nobody keeps up.
+//!
+//! The stamp: `{sender, seq, class, air_tick, delivery_tick, on_air_bytes,
+//! lost, lost_to, bits_by_tick}`. `on_air_bytes` includes the 12 octets of
+//! framing; lost frames are published too (they took their airtime), `lost`
+//! when nobody received the frame, `lost_to` naming each participant who did
+//! not; `bits_by_tick` is `[[tick, bits], ...]`, the frame's bits in each
+//! tick it was on the air, so an observer recomputes the peak bits of any 10
+//! ticks (1 s) exactly as the report does.
 
 use std::collections::HashMap;
 
@@ -9,6 +17,7 @@ use zenoh::pubsub::Publisher;
 use zenoh::qos::CongestionControl;
 use zenoh::{Session, Wait};
 
+use protocol::link::split_bits;
 use protocol::names::MissionNames;
 
 use crate::ether::AirFrame;
@@ -16,6 +25,8 @@ use crate::shell::FrameMirror;
 
 pub struct ZenohMirror {
     publishers: HashMap<String, Publisher<'static>>,
+    /// Participant names by lockstep index.
+    names: Vec<String>,
     json: Vec<u8>,
 }
 
@@ -34,7 +45,7 @@ impl ZenohMirror {
             let p = session.declare_publisher(names.radio_key(s)).congestion_control(congestion).wait()?;
             publishers.insert(s.clone(), p);
         }
-        Ok(Self { publishers, json: Vec::with_capacity(256) })
+        Ok(Self { publishers, names: senders.to_vec(), json: Vec::with_capacity(256) })
     }
 }
 
@@ -78,6 +89,11 @@ impl FrameMirror for ZenohMirror {
             return;
         };
         self.json.clear();
+        let lost_to: Vec<&str> =
+            frame.missed_by(self.names.len()).filter_map(|r| self.names.get(usize::from(r)).map(String::as_str)).collect();
+        let total_bits = frame.on_air_bytes as u64 * 8;
+        let bits_by_tick: Vec<[u64; 2]> =
+            split_bits(frame.air_tick, frame.first_tick_bits, total_bits, frame.bits_per_tick).map(|(t, b)| [t, b]).collect();
         let stamp = serde_json::json!({
             "sender": sender,
             "seq": frame.seq,
@@ -86,6 +102,8 @@ impl FrameMirror for ZenohMirror {
             "delivery_tick": frame.delivery_tick,
             "on_air_bytes": frame.on_air_bytes,
             "lost": frame.lost,
+            "lost_to": lost_to,
+            "bits_by_tick": bits_by_tick,
         });
         if serde_json::to_writer(&mut self.json, &stamp).is_ok() {
             if let Err(e) = p.put(self.json.clone()).attachment(frame.payload.clone()).wait() {

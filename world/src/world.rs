@@ -184,7 +184,7 @@ impl World {
             tip_over_rad: config.rover.tip_over_slope_deg.to_radians(),
         };
         let mut world = Self {
-            terrain,
+            terrain: Arc::clone(&terrain),
             cameras: (0..participants.len()).map(|_| None).collect(),
             rendered: vec![false; participants.len()],
             beacons: Vec::new(),
@@ -196,7 +196,7 @@ impl World {
             air,
             sun_now,
             vitals,
-            ether: Ether::new(n, config.radio.bit_rate_bps, options.mirror),
+            ether: Ether::new(n, &config.radio, options.seed, options.mirror).on_terrain(Arc::clone(&terrain)),
             config: config.clone(),
             bench_payload: vec![0x5a; options.bench_payload_bytes],
             options,
@@ -496,6 +496,9 @@ impl World {
         self.notices.clear();
         self.render_requested();
         self.flood();
+        for (i, b) in self.bodies.iter().enumerate() {
+            self.ether.place(i as u8, b.as_ref().map_or((self.zone.lander_x_m, self.zone.lander_y_m), |b| (b.x_m, b.y_m)));
+        }
         self.ether.run_tick(self.tick);
         MissionEvent::sort(&mut self.events);
         &self.events
