@@ -110,9 +110,11 @@ impl Ether {
         }
     }
 
-    /// The ether over `terrain`, for the line of sight (ground height, rocks left out).
+    /// The ether over `terrain`, for the line of sight (ground height, rocks
+    /// left out), with every antenna first at the lander.
     #[must_use]
-    pub fn on_terrain(self, terrain: Arc<Terrain>) -> Self {
+    pub fn on_terrain(mut self, terrain: Arc<Terrain>, lander: (f64, f64)) -> Self {
+        self.spots.fill(Spot { x_m: lander.0, y_m: lander.1 });
         self.with_height(Arc::new(move |x, y| terrain.ground_height_m(x, y)))
     }
 
@@ -126,6 +128,16 @@ impl Ether {
     pub fn place(&mut self, p: u8, (x_m, y_m): (f64, f64)) {
         if let Some(s) = self.spots.get_mut(usize::from(p)) {
             *s = Spot { x_m, y_m };
+        }
+    }
+
+    /// Where every antenna stands this tick, by participant; `None` (the
+    /// lander's station) stays where it was.
+    pub fn place_all(&mut self, spots: impl Iterator<Item = Option<(f64, f64)>>) {
+        for (p, spot) in spots.enumerate() {
+            if let Some(xy) = spot {
+                self.place(p as u8, xy);
+            }
         }
     }
 
@@ -143,8 +155,12 @@ impl Ether {
 
     /// The frames `receiver` hears this tick: everything due that reached it.
     pub fn frames_for(&self, receiver: u8) -> impl Iterator<Item = RadioFrame<'_>> {
-        self.due.iter().filter(move |f| f.sender != receiver && f.heard_by & bit(receiver) != 0).map(|f| {
-            RadioFrame { sender: f.sender, seq: f.seq, class: f.class, crc: f.crc, payload: &f.payload }
+        self.due.iter().filter(move |f| f.sender != receiver && f.heard_by & bit(receiver) != 0).map(|f| RadioFrame {
+            sender: f.sender,
+            seq: f.seq,
+            class: f.class,
+            crc: f.crc,
+            payload: &f.payload,
         })
     }
 

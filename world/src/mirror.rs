@@ -89,11 +89,15 @@ impl FrameMirror for ZenohMirror {
             return;
         };
         self.json.clear();
-        let lost_to: Vec<&str> =
-            frame.missed_by(self.names.len()).filter_map(|r| self.names.get(usize::from(r)).map(String::as_str)).collect();
+        let lost_to: Vec<&str> = frame
+            .missed_by(self.names.len())
+            .filter_map(|r| self.names.get(usize::from(r)).map(String::as_str))
+            .collect();
         let total_bits = frame.on_air_bytes as u64 * 8;
         let bits_by_tick: Vec<[u64; 2]> =
-            split_bits(frame.air_tick, frame.first_tick_bits, total_bits, frame.bits_per_tick).map(|(t, b)| [t, b]).collect();
+            split_bits(frame.air_tick, frame.first_tick_bits, total_bits, frame.bits_per_tick)
+                .map(|(t, b)| [t, b])
+                .collect();
         let stamp = serde_json::json!({
             "sender": sender,
             "seq": frame.seq,

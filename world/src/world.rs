@@ -196,7 +196,8 @@ impl World {
             air,
             sun_now,
             vitals,
-            ether: Ether::new(n, &config.radio, options.seed, options.mirror).on_terrain(Arc::clone(&terrain)),
+            ether: Ether::new(n, &config.radio, options.seed, options.mirror)
+                .on_terrain(Arc::clone(&terrain), (zone.lander_x_m, zone.lander_y_m)),
             config: config.clone(),
             bench_payload: vec![0x5a; options.bench_payload_bytes],
             options,
@@ -496,9 +497,7 @@ impl World {
         self.notices.clear();
         self.render_requested();
         self.flood();
-        for (i, b) in self.bodies.iter().enumerate() {
-            self.ether.place(i as u8, b.as_ref().map_or((self.zone.lander_x_m, self.zone.lander_y_m), |b| (b.x_m, b.y_m)));
-        }
+        self.ether.place_all(self.bodies.iter().map(|b| b.as_ref().map(|b| (b.x_m, b.y_m))));
         self.ether.run_tick(self.tick);
         MissionEvent::sort(&mut self.events);
         &self.events

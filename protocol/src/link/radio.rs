@@ -294,8 +294,9 @@ mod tests {
         let mut r = fleet();
         let found = RadioMessage::CacheFound { cache: 1, x_m: 3.0, y_m: 4.0 };
         let f = found.clone();
-        let heard = run(&mut r, 20, ACK, |t, p| if t == 1 && p == 0 { vec![f.clone()] } else { vec![] }, |_, _, _, _| false);
-        assert_eq!(heard[2], [found.clone()]);
+        let heard =
+            run(&mut r, 20, ACK, |t, p| if t == 1 && p == 0 { vec![f.clone()] } else { vec![] }, |_, _, _, _| false);
+        assert_eq!(heard[2], std::slice::from_ref(&found));
         assert_eq!(heard[1], [found], "the other rover overhears it once");
         assert_eq!((r[0].counts.resent, r[0].counts.acknowledged, r[0].unacknowledged()), (0, 1, 0));
         assert_eq!((r[1].counts.acks_sent, r[2].counts.acks_sent), (0, 1), "only mission control answers");
@@ -320,7 +321,8 @@ mod tests {
         let mut r = fleet();
         let go = RadioMessage::Dispatch { to: 1, order: DispatchOrder::GoHome };
         let g = go.clone();
-        let heard = run(&mut r, 20, ACK, |t, p| if t == 0 && p == 2 { vec![g.clone()] } else { vec![] }, |_, _, _, _| false);
+        let heard =
+            run(&mut r, 20, ACK, |t, p| if t == 0 && p == 2 { vec![g.clone()] } else { vec![] }, |_, _, _, _| false);
         assert_eq!(heard[1], [go]);
         assert_eq!((r[0].counts.acks_sent, r[1].counts.acks_sent, r[2].counts.acknowledged), (0, 1, 1));
         let mut r = fleet();
