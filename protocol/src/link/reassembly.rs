@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use crate::messages::RadioMessage;
 use crate::wire::{RadioFrame, WireError};
 
-use super::frame_crc;
+use super::{frame_crc, MAX_FRAME_DATA};
 
 /// Partial messages older than this many fragments' worth are forgotten.
 const MAX_PARTIAL: usize = 64;
@@ -17,13 +17,18 @@ type Partial = (u16, Vec<Option<Vec<u8>>>);
 #[derive(Debug, Default)]
 pub struct Reassembler {
     partial: BTreeMap<(u8, u16), Partial>,
-    /// Frames rejected: bad CRC, malformed payload, wrong version.
+    /// Frames rejected: oversized, bad CRC, malformed payload, wrong version.
     pub rejected: u64,
 }
 
 impl Reassembler {
     /// Takes one received frame; returns the whole message it completes, if any.
     pub fn accept(&mut self, frame: &RadioFrame<'_>) -> Option<RadioMessage> {
+        if frame.payload.len() > MAX_FRAME_DATA {
+            self.rejected += 1;
+            tracing::debug!(sender = frame.sender, seq = frame.seq, bytes = frame.payload.len(), "rejected: oversized");
+            return None;
+        }
         if frame_crc(frame.payload) != frame.crc {
             self.rejected += 1;
             tracing::debug!(sender = frame.sender, seq = frame.seq, "rejected a frame: bad CRC");
