@@ -115,7 +115,7 @@ proptest! {
         m.encode_into(&mut buf).unwrap();
         let back = RadioMessage::decode(&buf).unwrap();
         prop_assert!(same(&back, &m), "{back:?} != {m:?}");
-        prop_assert!(matches!(RadioMessage::decode(&buf[..buf.len() - 1]), Err(_)), "a truncated message");
+        prop_assert!(RadioMessage::decode(&buf[..buf.len() - 1]).is_err(), "a truncated message");
         let mut longer = buf.clone();
         longer.push(0);
         prop_assert_eq!(RadioMessage::decode(&longer), Err(WireError::Trailing(1)));
