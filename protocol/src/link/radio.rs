@@ -219,6 +219,25 @@ impl Radio {
     }
 }
 
+impl Drop for Radio {
+    /// The summary counts, once, when the participant's radio goes (at the mission's end).
+    fn drop(&mut self) {
+        let c = self.counts;
+        tracing::info!(
+            participant = self.me,
+            rejected = self.rx.rejected,
+            reliable_sent = c.reliable_sent,
+            resent = c.resent,
+            acknowledged = c.acknowledged,
+            given_up = c.given_up,
+            unacknowledged = self.pending.len(),
+            duplicates = c.duplicates,
+            acks_sent = c.acks_sent,
+            "radio: summary"
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
