@@ -12,7 +12,7 @@ use protocol::config::ParticipantSpec;
 use protocol::event::DeathCause;
 use protocol::event::EventKind;
 use protocol::fault::{Fault, FaultKind};
-use protocol::link::{Reassembler, Transmitter};
+use protocol::link::Radio;
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
@@ -70,8 +70,7 @@ pub struct Station {
     /// A retrieval rover that took the scout's search over, and whether it finished it.
     takeover: Option<(u8, bool)>,
     sent_home: bool,
-    radio: Transmitter,
-    receiver: Reassembler,
+    radio: Radio,
     events: Vec<EventKind>,
     /// Where orders for the supervisor go, if anywhere (not in the in-process twin).
     orders: Option<Sender<SupervisorOrder>>,
@@ -99,8 +98,7 @@ impl Station {
             activity: BTreeMap::new(),
             takeover: None,
             sent_home: false,
-            radio: Transmitter::default(),
-            receiver: Reassembler::default(),
+            radio: Radio::new(index, Role::Lander),
             events: Vec::new(),
             orders: None,
             faults: Vec::new(),
@@ -265,7 +263,7 @@ impl Station {
 
 impl Participant for Station {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
-        self.radio.clear();
+        self.radio.begin(tick);
         self.events.clear();
         self.retire.clear();
         for n in &tick.notices {
@@ -284,7 +282,7 @@ impl Participant for Station {
         let mut heard = false;
         for frame in &tick.radio_in {
             self.last_heard.insert(frame.sender, self.day_ticks);
-            if let Some(m) = self.receiver.accept(frame) {
+            if let Some(m) = self.radio.accept(frame) {
                 heard = true;
                 changed |= self.hear(frame.sender, m);
             }
@@ -309,9 +307,11 @@ impl Participant for Station {
                 }
             }
         }
+        let unacknowledged = self.radio.unacknowledged();
         let radio_out = self.radio.frames(self.index);
-        // Nothing heard, said or done: the station sleeps until its next fault.
-        let quiet = tick.radio_in.is_empty()
+        // Nothing heard, said, awaiting an ack or done: the station sleeps until its next fault.
+        let quiet = unacknowledged == 0
+            && tick.radio_in.is_empty()
             && tick.notices.is_empty()
             && radio_out.is_empty()
             && self.events.is_empty()

@@ -6,7 +6,7 @@
 //! stereo pair through the wavelet level and the FSOFM into the FFH.
 
 use protocol::event::EventKind;
-use protocol::link::{Reassembler, Transmitter};
+use protocol::link::Radio;
 use protocol::lockstep::Participant;
 use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
@@ -57,8 +57,7 @@ pub struct Controller {
     task: Task,
     reported: Vec<bool>,
     activity: RoverActivity,
-    radio: Transmitter,
-    receiver: Reassembler,
+    radio: Radio,
     events: Vec<EventKind>,
     /// Retrieval rovers: the motivation to take over the scout's search.
     impatience: Impatience,
@@ -105,8 +104,7 @@ impl Controller {
             task: Task::Wait,
             reported: Vec::new(),
             activity: RoverActivity::Idle,
-            radio: Transmitter::default(),
-            receiver: Reassembler::default(),
+            radio: Radio::new(index, role),
             events: Vec::new(),
             impatience: Impatience::new(ImpatienceParams::default()),
             taken_by_other: false,
@@ -140,7 +138,7 @@ impl Controller {
     fn handle_radio(&mut self, tick: &Tick<'_>) {
         let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
-            let Some(message) = self.receiver.accept(frame) else { continue };
+            let Some(message) = self.radio.accept(frame) else { continue };
             if let RadioMessage::Beacon { pose, .. } = &message {
                 let i = usize::from(frame.sender);
                 if self.heard.len() <= i {
@@ -394,7 +392,7 @@ impl Controller {
 
 impl Participant for Controller {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
-        self.radio.clear();
+        self.radio.begin(tick);
         self.events.clear();
         if let Some(brief) = &tick.brief {
             self.reported = vec![false; brief.hints.len()];
@@ -449,8 +447,10 @@ impl Controller {
     /// sensed, decided or sent, and nothing changes inside, so the world may
     /// jump the clock to sunrise.
     fn sleep(&mut self, tick: u64) -> Command<'_> {
+        let unacknowledged = self.radio.unacknowledged();
         let radio_out = self.radio.frames(self.index);
-        let quiet = radio_out.is_empty() && self.events.is_empty();
+        // A message still waiting for its ack would be resent in the night: no sleep promise then.
+        let quiet = radio_out.is_empty() && self.events.is_empty() && unacknowledged == 0;
         Command {
             tick,
             participant: self.index,

@@ -78,6 +78,7 @@ fn a_driving_and_looking_tick_allocates_nothing() {
         // No beacon inside the counted ticks: a message on the air is event traffic, not the tick.
         beacon_period_ticks: 1_000_000,
         crude: protocol::wire::CrudeBrief::default(),
+        ack: protocol::link::AckParams::default(),
     };
     let mut tick = Tick { tick: 0, brief: Some(brief), sensors: sensors(0), images: None, ..tick_default() };
     let mut looks = 0;

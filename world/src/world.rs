@@ -184,6 +184,7 @@ impl World {
                     labels: map.encode(),
                 }
             },
+            ack: protocol::link::AckParams::new(&config.radio),
         };
         let max_ticks = options.bench_ticks.unwrap_or_else(|| config.max_sim_time().ticks());
         let vitals =
@@ -193,7 +194,7 @@ impl World {
             tip_over_rad: config.rover.tip_over_slope_deg.to_radians(),
         };
         let mut world = Self {
-            terrain,
+            terrain: Arc::clone(&terrain),
             cameras: (0..participants.len()).map(|_| None).collect(),
             rendered: vec![false; participants.len()],
             beacons: Vec::new(),
@@ -205,7 +206,8 @@ impl World {
             air,
             sun_now,
             vitals,
-            ether: Ether::new(n, config.radio.bit_rate_bps, options.mirror),
+            ether: Ether::new(n, &config.radio, options.seed, options.mirror)
+                .on_terrain(Arc::clone(&terrain), (zone.lander_x_m, zone.lander_y_m)),
             config: config.clone(),
             bench_payload: vec![0x5a; options.bench_payload_bytes],
             options,
@@ -477,6 +479,7 @@ impl World {
         self.notices.clear();
         self.render_requested();
         self.flood();
+        self.ether.place_all(self.bodies.iter().map(|b| b.as_ref().map(|b| (b.x_m, b.y_m))));
         self.ether.run_tick(self.tick);
         MissionEvent::sort(&mut self.events);
         &self.events
