@@ -35,6 +35,12 @@ pub enum Command {
         after_help = "Examples:\n  bismarc view --at 500,500,90 --out view.png   # x, y in metres, heading degrees clockwise from north"
     )]
     View(ViewArgs),
+    /// Run the paper's experiment: many missions on one study zone, results in SQLite, the paper's table.
+    #[command(
+        args_conflicts_with_subcommands = true,
+        after_help = "Examples:\n  bismarc campaign --missions 500                      # the paper's experiment, in-process, all cores\n  bismarc campaign --missions 6 --jobs 2 --seed 4 --db c.sqlite --out c\n  bismarc campaign --missions 50 --multi-process       # every mission a real fleet\n  bismarc campaign --missions 100 --kill scout@random  # the scout killed at a seeded random time\n  bismarc campaign export --db c.sqlite --csv c.csv\n\nRe-running the same command resumes: finished missions are kept, the rest run.\nEach mission's rerun command (`bismarc run --seed ...`) is in its row."
+    )]
+    Campaign(crate::campaign::CampaignCommand),
     /// Measure IPC round trips and lockstep ticks (multi-process, in-process, zenoh).
     #[command(after_help = "Examples:\n  bismarc bench\n  bismarc bench --json --ticks 20000")]
     Bench(BenchArgs),

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 mod bench;
+mod campaign;
 mod cli;
 mod fleet_config;
 mod run;
@@ -22,6 +23,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_command(&args),
         Command::Terrain(args) => terrain_cmd::run(&args),
         Command::View(args) => view_cmd::run(&args),
+        Command::Campaign(args) => campaign::main(&args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

@@ -73,6 +73,21 @@ pub fn mission_brains(
         .collect()
 }
 
+/// The lander's station of an in-process mission: it carries out the kill
+/// faults and hands every update of its record to the returned receiver.
+pub fn recording_station(
+    participants: &[ParticipantSpec],
+    faults: &[protocol::fault::Fault],
+) -> (Station, std::sync::mpsc::Receiver<MissionRecord>) {
+    let (record_tx, record_rx) = std::sync::mpsc::channel::<MissionRecord>();
+    let station = Station::new((participants.len() - 1) as u8, participants.to_vec())
+        .with_faults(faults)
+        .with_record_sink(move |r| {
+            let _ = record_tx.send(r.clone());
+        });
+    (station, record_rx)
+}
+
 pub fn run_in_process(
     seed: u64,
     pace: Option<f64>,
@@ -100,16 +115,11 @@ pub fn run_in_process(
     let mut events = std::io::BufWriter::new(
         std::fs::File::create(&events_path).with_context(|| format!("cannot create {}", events_path.display()))?,
     );
-    let (record_tx, record_rx) = std::sync::mpsc::channel::<MissionRecord>();
     if faults.iter().any(|f| f.kind == protocol::fault::FaultKind::Hang) {
         tracing::warn!("the in-process twin cannot hang a thread: hang faults are left out");
         eprintln!("bismarc: note: --in-process leaves out hang faults (there is no process to SIGSTOP)");
     }
-    let station = Station::new((participants.len() - 1) as u8, participants.clone())
-        .with_faults(faults)
-        .with_record_sink(move |r| {
-            let _ = record_tx.send(r.clone());
-        });
+    let (station, record_rx) = recording_station(&participants, faults);
     let brains = mission_brains(&participants, Some(station));
     let (world, stats) = run_threads(&names, world, brains, &shell, &mut events, &shutdown)?;
     let record = record_rx.try_iter().last().unwrap_or_default();

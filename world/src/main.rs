@@ -126,6 +126,7 @@ fn run(args: &Args, config: &MissionConfig, shutdown: &Arc<AtomicBool>) -> anyho
     if args.bench_ticks.is_none() {
         let file = std::fs::File::create(run_dir.join("map.png"))?;
         world::map::write_map_png(&world, 768, std::io::BufWriter::new(file))?;
+        std::fs::write(run_dir.join("paths.json"), world::map::paths_json(&world).to_string())?;
         let file = std::fs::File::create(run_dir.join("bandwidth.png"))?;
         world::bandwidth::write_bandwidth_png(&world, config.radio.bit_rate_bps, std::io::BufWriter::new(file))?;
     }

@@ -134,3 +134,18 @@ fn tint(gray: u8) -> [u8; 3] {
     let g = f64::from(gray) / 255.0;
     [(90.0 + 150.0 * g) as u8, (60.0 + 130.0 * g) as u8, (40.0 + 100.0 * g) as u8]
 }
+
+/// `paths.json`: every rover's recorded path, start first and its last
+/// position last, for tools outside the world process (campaign pictures):
+/// `{"rovers":[{"name":…,"role":…,"path":[[x,y],…]}]}`.
+pub fn paths_json(world: &World) -> serde_json::Value {
+    let rovers: Vec<serde_json::Value> = world
+        .paths()
+        .map(|(spec, body)| {
+            let mut path: Vec<[f32; 2]> = body.path.iter().map(|&(x, y)| [x, y]).collect();
+            path.push([body.x_m as f32, body.y_m as f32]);
+            serde_json::json!({ "name": spec.name, "role": spec.role.as_str(), "path": path })
+        })
+        .collect();
+    serde_json::json!({ "rovers": rovers })
+}
