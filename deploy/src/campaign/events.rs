@@ -53,7 +53,8 @@ impl EventDigest {
             "takeover" => self.takeovers += 1,
             "cache_returned" => self.last_return_s = v["t_s"].as_f64().or(self.last_return_s),
             _ => {
-                if let (Some(cache), Some(x_m), Some(y_m)) = (v["cache"].as_u64(), v["x_m"].as_f64(), v["y_m"].as_f64()) {
+                if let (Some(cache), Some(x_m), Some(y_m)) = (v["cache"].as_u64(), v["x_m"].as_f64(), v["y_m"].as_f64())
+                {
                     self.caches.push(CacheSite { cache: cache as u8, x_m, y_m });
                 }
             }

@@ -3,6 +3,7 @@
 //! alone with `bismarc run --seed`; results in a resumable SQLite store; the
 //! paper's table and pictures from the store.
 
+use std::fmt::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -144,16 +145,16 @@ fn run_args(a: &CampaignArgs) -> crate::cli::RunArgs {
 fn rerun_prefix(a: &CampaignArgs) -> String {
     let mut s = "bismarc run".to_owned();
     if let Some(c) = &a.config {
-        s.push_str(&format!(" --config {}", c.display()));
+        let _ = write!(s, " --config {}", c.display());
     }
     if let Some(d) = a.max_sim_time {
-        s.push_str(&format!(" --max-sim-time {}s", d.seconds));
+        let _ = write!(s, " --max-sim-time {}s", d.seconds);
     }
     if let Some(n) = a.scouts {
-        s.push_str(&format!(" --scouts {n}"));
+        let _ = write!(s, " --scouts {n}");
     }
     if let Some(n) = a.retrievals {
-        s.push_str(&format!(" --retrievals {n}"));
+        let _ = write!(s, " --retrievals {n}");
     }
     s
 }
@@ -166,13 +167,20 @@ fn run(a: &CampaignArgs) -> Result<ExitCode, Failure> {
     let participants = config.participants();
     for k in &a.kills {
         let probe = k.fault(0, 0, 1.0);
-        if probe.resolve(&participants).is_none_or(|p| participants[usize::from(p)].role == protocol::names::Role::Lander) {
+        if probe
+            .resolve(&participants)
+            .is_none_or(|p| participants[usize::from(p)].role == protocol::names::Role::Lander)
+        {
             let names: Vec<&str> = participants
                 .iter()
                 .filter(|p| p.role != protocol::names::Role::Lander)
                 .map(|p| p.name.as_str())
                 .collect();
-            return Err(bad(format!("--kill {k}: no rover `{}` in this fleet (rovers: {})", k.target, names.join(", "))));
+            return Err(bad(format!(
+                "--kill {k}: no rover `{}` in this fleet (rovers: {})",
+                k.target,
+                names.join(", ")
+            )));
         }
     }
     let db = a.db.clone().unwrap_or_else(|| a.out.join("results.sqlite"));
@@ -184,7 +192,10 @@ fn run(a: &CampaignArgs) -> Result<ExitCode, Failure> {
         seed: a.seed,
         kills: a.kills.iter().map(ToString::to_string).collect::<Vec<_>>().join(" "),
         config: serde_json::to_value(&config).context("config as JSON")?,
-        config_source: a.config.as_ref().map_or_else(|| "deploy/fleets/paper.toml".to_owned(), |p| p.display().to_string()),
+        config_source: a
+            .config
+            .as_ref()
+            .map_or_else(|| "deploy/fleets/paper.toml".to_owned(), |p| p.display().to_string()),
     };
     store.ensure_campaign(&identity).map_err(bad)?;
     std::fs::create_dir_all(&a.out).map_err(|e| bad(format!("{}: {e}", a.out.display())))?;

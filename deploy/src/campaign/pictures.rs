@@ -66,7 +66,8 @@ pub fn choose_panels(conn: &Connection, missions: u32) -> rusqlite::Result<Vec<P
                 [CAMPAIGN, i64::from(idx)],
                 |r| r.get(0),
             )?;
-            let mut q = conn.prepare("SELECT x_m, y_m, returned FROM cache WHERE campaign = ?1 AND idx = ?2 ORDER BY cache")?;
+            let mut q =
+                conn.prepare("SELECT x_m, y_m, returned FROM cache WHERE campaign = ?1 AND idx = ?2 ORDER BY cache")?;
             let caches = q
                 .query_map([CAMPAIGN, i64::from(idx)], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?
                 .collect::<Result<_, _>>()?;

@@ -2,6 +2,7 @@
 //! shared study zone) or as a real fleet (`bismarc run` as a child process),
 //! and a pool of jobs that runs many.
 
+use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -95,7 +96,7 @@ impl Setup {
     pub fn rerun(&self, m: &Mission) -> String {
         let mut s = format!("{} --seed {}", self.rerun_prefix, m.seed);
         for f in &m.faults {
-            s.push_str(&format!(" --fault {f}"));
+            let _ = write!(s, " --fault {f}");
         }
         s
     }
@@ -161,7 +162,8 @@ impl Setup {
         let interrupted = shutdown.load(Ordering::Relaxed);
         let wall_s = started.elapsed().as_secs_f64();
         let summary = world.summary(stats.lockstep_wall.as_secs_f64());
-        let report = Report::new(&mission_id, m.seed, "memory", config, Some(summary), record, processes, wall_s, interrupted);
+        let report =
+            Report::new(&mission_id, m.seed, "memory", config, Some(summary), record, processes, wall_s, interrupted);
         let rovers_cpu_s = world_cpu_s.map(|_| *rovers_cpu.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
         Ok(Finished {
             mission: m.clone(),
@@ -184,7 +186,13 @@ impl Setup {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let mut cmd = Command::new(&mp.exe);
-        cmd.arg("run").arg("--seed").arg(m.seed.to_string()).arg("--config").arg(&mp.config_file).arg("--out").arg(&dir);
+        cmd.arg("run")
+            .arg("--seed")
+            .arg(m.seed.to_string())
+            .arg("--config")
+            .arg(&mp.config_file)
+            .arg("--out")
+            .arg(&dir);
         for f in &m.faults {
             cmd.arg("--fault").arg(f.to_string());
         }
@@ -201,19 +209,26 @@ impl Setup {
             }
             if shutdown.load(Ordering::Relaxed) && !forwarded {
                 // A Ctrl-C reaches the child through the terminal; a SIGTERM to us alone must be passed on.
-                let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(child.id() as i32), nix::sys::signal::SIGTERM);
+                let _ =
+                    nix::sys::signal::kill(nix::unistd::Pid::from_raw(child.id() as i32), nix::sys::signal::SIGTERM);
                 forwarded = true;
             }
             std::thread::sleep(Duration::from_millis(50));
         };
         let report_path = dir.join("report.json");
-        let text = std::fs::read_to_string(&report_path)
-            .with_context(|| format!("{} (bismarc run exited with {status}; see {})", report_path.display(), dir.join("run.stderr").display()))?;
+        let text = std::fs::read_to_string(&report_path).with_context(|| {
+            format!(
+                "{} (bismarc run exited with {status}; see {})",
+                report_path.display(),
+                dir.join("run.stderr").display()
+            )
+        })?;
         let mut report: Report = serde_json::from_str(&text).with_context(|| format!("{}", report_path.display()))?;
         if !status.success() || shutdown.load(Ordering::Relaxed) {
             report.outcome = protocol::event::Outcome::Interrupted;
         }
-        let events = std::fs::read(dir.join("events.jsonl")).with_context(|| format!("{}", dir.join("events.jsonl").display()))?;
+        let events = std::fs::read(dir.join("events.jsonl"))
+            .with_context(|| format!("{}", dir.join("events.jsonl").display()))?;
         let paths = read_paths_json(&dir.join("paths.json"));
         Ok(Finished {
             mission: m.clone(),

@@ -50,7 +50,8 @@ impl FromStr for KillSpec {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let usage = "write NAME@TIME, NAME@random or NAME@random:A..B (e.g. scout@2h, scout@random, scout@random:1h..2sol)";
+        let usage =
+            "write NAME@TIME, NAME@random or NAME@random:A..B (e.g. scout@2h, scout@random, scout@random:1h..2sol)";
         let (target, when) = s.split_once('@').ok_or_else(|| format!("`{s}`: no `@`; {usage}"))?;
         if target.is_empty() {
             return Err(format!("`{s}`: no NAME; {usage}"));

@@ -121,8 +121,7 @@ impl Store {
             .map_err(|e| StoreError::Sql(p.clone(), e))?;
         let damaged = |e: rusqlite::Error| StoreError::Damaged(p.clone(), e.to_string());
         let app: i64 = conn.pragma_query_value(None, "application_id", |r| r.get(0)).map_err(damaged)?;
-        let tables: i64 =
-            conn.query_row("SELECT count(*) FROM sqlite_master", [], |r| r.get(0)).map_err(damaged)?;
+        let tables: i64 = conn.query_row("SELECT count(*) FROM sqlite_master", [], |r| r.get(0)).map_err(damaged)?;
         if app == 0 && tables == 0 {
             conn.execute_batch(&format!(
                 "BEGIN; {SCHEMA} PRAGMA application_id = {APPLICATION_ID}; PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;"
@@ -133,7 +132,10 @@ impl Store {
         } else {
             let version: i64 = conn.pragma_query_value(None, "user_version", |r| r.get(0)).map_err(damaged)?;
             if version != SCHEMA_VERSION {
-                return Err(StoreError::Damaged(p, format!("schema version {version}, this bismarc reads {SCHEMA_VERSION}")));
+                return Err(StoreError::Damaged(
+                    p,
+                    format!("schema version {version}, this bismarc reads {SCHEMA_VERSION}"),
+                ));
             }
             let check: String = conn.query_row("PRAGMA quick_check", [], |r| r.get(0)).map_err(damaged)?;
             if check != "ok" {
@@ -241,7 +243,16 @@ impl Store {
         for rv in &r.rovers {
             tx.execute(
                 "INSERT INTO rover VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-                params![m, i, rv.name, rv.role.as_str(), rv.fate, rv.cause.map(|c| c.as_str()), rv.died_at_s, rv.distance_m],
+                params![
+                    m,
+                    i,
+                    rv.name,
+                    rv.role.as_str(),
+                    rv.fate,
+                    rv.cause.map(protocol::event::DeathCause::as_str),
+                    rv.died_at_s,
+                    rv.distance_m
+                ],
             )
             .map_err(sql)?;
         }
@@ -265,11 +276,15 @@ impl Store {
         }
         for c in &f.digest.caches {
             let returned = r.record.returned.contains(&c.cache);
-            tx.execute("INSERT INTO cache VALUES (?1, ?2, ?3, ?4, ?5, ?6)", params![m, i, c.cache, c.x_m, c.y_m, returned])
-                .map_err(sql)?;
+            tx.execute(
+                "INSERT INTO cache VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                params![m, i, c.cache, c.x_m, c.y_m, returned],
+            )
+            .map_err(sql)?;
         }
         for (rover, points) in &f.paths {
-            let blob: Vec<u8> = points.iter().flat_map(|&(x, y)| [x.to_le_bytes(), y.to_le_bytes()]).flatten().collect();
+            let blob: Vec<u8> =
+                points.iter().flat_map(|&(x, y)| [x.to_le_bytes(), y.to_le_bytes()]).flatten().collect();
             tx.execute("INSERT INTO path VALUES (?1, ?2, ?3, ?4)", params![m, i, rover, blob]).map_err(sql)?;
         }
         tx.commit().map_err(sql)
@@ -356,13 +371,17 @@ mod tests {
         assert_eq!(std::fs::read(&text).unwrap(), b"just some text, not a database");
         let foreign = dir.join("foreign.sqlite");
         let _ = std::fs::remove_file(&foreign);
-        Connection::open(&foreign).unwrap().execute_batch("CREATE TABLE t (x INTEGER); INSERT INTO t VALUES (1);").unwrap();
+        Connection::open(&foreign)
+            .unwrap()
+            .execute_batch("CREATE TABLE t (x INTEGER); INSERT INTO t VALUES (1);")
+            .unwrap();
         let before = std::fs::read(&foreign).unwrap();
         assert!(matches!(Store::open(&foreign), Err(StoreError::Foreign(..))));
         assert_eq!(std::fs::read(&foreign).unwrap(), before);
         let ours = dir.join("ours.sqlite");
         let _ = std::fs::remove_file(&ours);
-        let id = Identity { seed: 3, kills: String::new(), config: serde_json::json!({"a": 1}), config_source: "x".into() };
+        let id =
+            Identity { seed: 3, kills: String::new(), config: serde_json::json!({"a": 1}), config_source: "x".into() };
         Store::open(&ours).unwrap().ensure_campaign(&id).unwrap();
         let store = Store::open(&ours).unwrap();
         store.ensure_campaign(&id).unwrap();

@@ -38,7 +38,8 @@ pub struct Row {
 
 pub fn load_rows(conn: &Connection, missions: u32) -> rusqlite::Result<Vec<Row>> {
     let mut deaths: BTreeMap<u32, Vec<(String, String)>> = BTreeMap::new();
-    let mut q = conn.prepare("SELECT idx, name, cause FROM rover WHERE campaign = ?1 AND cause IS NOT NULL ORDER BY idx, name")?;
+    let mut q = conn
+        .prepare("SELECT idx, name, cause FROM rover WHERE campaign = ?1 AND cause IS NOT NULL ORDER BY idx, name")?;
     for r in q.query_map([CAMPAIGN], |r| Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, String>(2)?)))? {
         let (idx, name, cause) = r?;
         deaths.entry(idx as u32).or_default().push((name, cause));
@@ -88,7 +89,7 @@ impl Spread {
         }
         v.sort_by(f64::total_cmp);
         let n = v.len();
-        let median = if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 };
+        let median = if n % 2 == 1 { v[n / 2] } else { f64::midpoint(v[n / 2 - 1], v[n / 2]) };
         Some(Self { n, mean: v.iter().sum::<f64>() / n as f64, median, min: v[0], max: v[n - 1] })
     }
 }
@@ -244,7 +245,11 @@ impl Table {
             || "no successful mission".to_owned(),
             |c| format!("mean {:.2}, median {:.2}, {:.2}–{:.2} (n = {})", c.mean, c.median, c.min, c.max, c.n),
         );
-        let _ = writeln!(s, "| completion time, sols (successful missions) | {completion} | mean {} days |", p.mean_completion_days);
+        let _ = writeln!(
+            s,
+            "| completion time, sols (successful missions) | {completion} | mean {} days |",
+            p.mean_completion_days
+        );
         let outcomes: Vec<String> = self.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect();
         let _ = writeln!(s, "| outcomes | {} | |", outcomes.join(", "));
         let _ = writeln!(s, "| missions with a takeover (impatience) | {} | |", self.takeover_missions);
@@ -265,7 +270,11 @@ impl Table {
         for (cause, n) in &self.rover_deaths {
             let _ = writeln!(s, "| {cause} | {n} |");
         }
-        let _ = writeln!(s, "| missions ended by the time limit | {} |", self.outcomes.get("timeout").copied().unwrap_or(0));
+        let _ = writeln!(
+            s,
+            "| missions ended by the time limit | {} |",
+            self.outcomes.get("timeout").copied().unwrap_or(0)
+        );
         if !self.completion_histogram.is_empty() {
             let _ = writeln!(s, "\nCompletion sols of the successful missions:\n");
             let _ = writeln!(s, "| sol | missions |");
