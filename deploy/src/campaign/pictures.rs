@@ -87,7 +87,8 @@ pub fn paths_png(terrain: &Terrain, panels: &[Panel]) -> Canvas {
         for y in 0..PANEL {
             for x in 0..PANEL {
                 // The hillshade in gray, as in the paper's figure.
-                let g = shade.pixels.get((y * PANEL + x) * 3).copied().unwrap_or(0);
+                // Darkened, so the white paths and circles stand out.
+                let g = (f64::from(shade.pixels.get((y * PANEL + x) * 3).copied().unwrap_or(0)) * 0.7) as u8;
                 let k = ((oy + y) * side + ox + x) * 3;
                 rgb[k..k + 3].copy_from_slice(&[g, g, g]);
             }
@@ -98,7 +99,8 @@ pub fn paths_png(terrain: &Terrain, panels: &[Panel]) -> Canvas {
     for slot in 0..4 {
         let (ox, oy) = origin(slot);
         let Some(p) = panels.get(slot) else {
-            c.text(ox + 8, oy + 8, "no mission", WHITE);
+            c.rect(ox, oy, ox + 100, oy + 20, INK);
+            c.text(ox + 6, oy + 6, "no mission", WHITE);
             continue;
         };
         let px = |x: f64, y: f64| (ox as f64 + x * scale, oy as f64 + PANEL as f64 - y * scale);
@@ -118,7 +120,9 @@ pub fn paths_png(terrain: &Terrain, panels: &[Panel]) -> Canvas {
             c.line((sx - 7.0, sy - 7.0), (sx + 7.0, sy + 7.0), 2.0, WHITE);
             c.line((sx - 7.0, sy + 7.0), (sx + 7.0, sy - 7.0), 2.0, WHITE);
         }
-        c.text(ox + 6, oy + 6, &format!("Mission {}", p.idx), WHITE);
+        let label = format!("Mission {}", p.idx);
+        c.rect(ox, oy, ox + 12 + 8 * label.len(), oy + 20, INK);
+        c.text(ox + 6, oy + 6, &label, WHITE);
     }
     c.text(GAP, 4, "scout paths; caches o (filled: missed); start x", INK);
     c

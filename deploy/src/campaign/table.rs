@@ -243,7 +243,7 @@ impl Table {
         );
         let completion = self.completion_sols.as_ref().map_or_else(
             || "no successful mission".to_owned(),
-            |c| format!("mean {:.2}, median {:.2}, {:.2}–{:.2} (n = {})", c.mean, c.median, c.min, c.max, c.n),
+            |c| format!("mean {:.3}, median {:.3}, {:.3}–{:.3} (n = {})", c.mean, c.median, c.min, c.max, c.n),
         );
         let _ = writeln!(
             s,
