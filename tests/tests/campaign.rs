@@ -138,8 +138,9 @@ fn a_killed_scout_gives_the_same_events_in_process_and_as_a_fleet() {
     let mut fingerprints = Vec::new();
     for (name, extra) in [("ip", &[][..]), ("mp", &["--multi-process"][..])] {
         let db = s.path(&format!("{name}.sqlite"));
+        let dir = s.path(name);
         let mut args = vec!["--config", config, "--missions", "1", "--seed", "9", "--kill", "scout@random:20s..40s"];
-        args.extend_from_slice(&["--db", db.to_str().unwrap(), "--out", s.path(name).to_str().unwrap()]);
+        args.extend_from_slice(&["--db", db.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
         args.extend_from_slice(extra);
         let out = campaign(&args);
         assert!(out.status.success(), "{name}: {}", text(&out));
