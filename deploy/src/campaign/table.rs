@@ -16,6 +16,9 @@ pub const PAPER_CACHES_TOTAL: u32 = 2000;
 pub const PAPER_NO_CACHE_MISSIONS: u32 = 1;
 pub const PAPER_MEAN_COMPLETION_DAYS: f64 = 4.7;
 
+/// Missions with no cache home named in the Markdown table.
+const NAMED_NO_CACHE: usize = 8;
+
 /// Every cause a rover can die of, so a zero is shown as a zero.
 const CAUSES: [&str; 7] = ["battery", "fell", "stuck", "timeout", "killed", "hung", "tipped"];
 
@@ -233,7 +236,13 @@ impl Table {
                 format!("#{} ({why})", m.idx)
             })
             .collect();
-        let detail = if no_cache.is_empty() { String::new() } else { format!(": {}", no_cache.join("; ")) };
+        // The first few by name; a broken brain can make hundreds.
+        let more = no_cache.len().saturating_sub(NAMED_NO_CACHE);
+        let mut named = no_cache.into_iter().take(NAMED_NO_CACHE).collect::<Vec<_>>().join("; ");
+        if more > 0 {
+            let _ = write!(named, "; … {more} more");
+        }
+        let detail = if named.is_empty() { String::new() } else { format!(": {named}") };
         let _ = writeln!(
             s,
             "| missions with no cache returned | {}{detail} | {} ({}) |",
