@@ -6,9 +6,10 @@ use std::process::ExitCode;
 use clap::Parser;
 
 mod bench;
+mod campaign;
 mod cli;
-mod ffh_cmd;
 mod codec_bench;
+mod ffh_cmd;
 mod fleet_config;
 mod run;
 mod summary;
@@ -27,6 +28,7 @@ fn main() -> ExitCode {
         Command::Terrain(args) => terrain_cmd::run(&args),
         Command::View(args) => view_cmd::run(&args),
         Command::Ffh(args) => ffh_cmd::run(&args),
+        Command::Campaign(args) => campaign::main(&args),
         Command::Bench(args) => match bench::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
