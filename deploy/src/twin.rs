@@ -52,13 +52,16 @@ pub fn run_threads(
     })
 }
 
+/// One participant's index, name and brain.
+pub type Brain = (u8, String, Box<dyn Participant + Send>);
+
 /// The brain of each participant of the mission.
 pub fn mission_brains(
     participants: &[ParticipantSpec],
     record: Option<Station>,
     config: &MissionConfig,
     seed: u64,
-) -> anyhow::Result<Vec<(u8, String, Box<dyn Participant + Send>)>> {
+) -> anyhow::Result<Vec<Brain>> {
     let mut station = record;
     let model = rover::model_for(&config.brain)?;
     Ok(participants

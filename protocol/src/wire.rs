@@ -176,7 +176,7 @@ pub struct CrudeBrief {
 impl CrudeBrief {
     /// The label of the cell holding the point (outside: the nearest edge cell; no map: 0).
     pub fn label(&self, x_m: f32, y_m: f32) -> u8 {
-        if self.cols == 0 || self.rows == 0 || !(self.cell_m > 0.0) {
+        if self.cols == 0 || self.rows == 0 || self.cell_m.is_nan() || self.cell_m <= 0.0 {
             return 0;
         }
         let cell = |v: f32, n: u16| ((v / self.cell_m).floor().max(0.0) as usize).min(usize::from(n) - 1);

@@ -150,7 +150,7 @@ impl Fsofm {
 pub fn memberships(d2: &[f32], fuzzifier: f32, out: &mut [f32]) {
     let nearest = d2.iter().copied().fold(f32::INFINITY, f32::min);
     let p = 1.0 / (fuzzifier - 1.0);
-    if !(nearest > f32::MIN_POSITIVE) {
+    if nearest.is_nan() || nearest <= f32::MIN_POSITIVE {
         for (u, &d) in out.iter_mut().zip(d2) {
             *u = if d <= nearest { 1.0 } else { 0.0 };
         }

@@ -34,8 +34,11 @@ pub fn run(args: &TrainArgs) -> ExitCode {
     }
 }
 
+/// Training pairs, held-out pairs, and the draws each took.
+pub type Sets = (Vec<Pair>, Vec<Pair>, (usize, usize));
+
 /// The train and held-out pairs of `seed`, rendered on the paper's terrain.
-pub fn render_sets(pairs: usize, seed: u64) -> anyhow::Result<(Vec<Pair>, Vec<Pair>, (usize, usize))> {
+pub fn render_sets(pairs: usize, seed: u64) -> anyhow::Result<Sets> {
     let (config, _) = crate::fleet_config::load_file(None)?;
     let terrain = world::terrain::Terrain::new(&config.terrain)?;
     let mut scenes = Scenes::new(terrain, &config.rover);

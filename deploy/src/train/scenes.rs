@@ -89,17 +89,6 @@ impl Scenes {
         self.render(&shot)
     }
 
-    /// A pair at an explicit pose with explicit caches (tests and the Fig. 6 check).
-    pub fn pair_at(&mut self, x: f64, y: f64, heading: f64, caches: &[(f64, f64)]) -> Pair {
-        let caches = caches.iter().map(|&(cx, cy)| cache(cx, cy)).collect();
-        self.render(&Shot { x, y, heading, caches })
-    }
-
-    /// The big rocks poses are built around.
-    pub fn big_rocks(&self) -> &[Rock] {
-        &self.big_rocks
-    }
-
     fn render(&mut self, shot: &Shot) -> Pair {
         self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &shot.caches);
         let label = self.label(shot);

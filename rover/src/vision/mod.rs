@@ -58,8 +58,8 @@ impl VisionConfig {
         self.finest_level >= 1
             && self.levels >= 1
             && d <= 12
-            && self.width % (1 << d) == 0
-            && self.height % (1 << d) == 0
+            && self.width.is_multiple_of(1 << d)
+            && self.height.is_multiple_of(1 << d)
             && self.width >= (1 << d)
             && self.height >= (1 << d)
     }
