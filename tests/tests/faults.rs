@@ -98,8 +98,9 @@ fn a_hung_rover_is_killed_and_recorded_as_hung() {
 fn an_external_kill_9_of_the_scout_is_seen_and_the_search_taken_over() {
     let mut s = Scratch::new("extkill");
     let config = ci_config();
-    // Slow enough (20× real time) that the kill lands before the scout finds anything.
-    let pid = s.start("m", &["--config", config.to_str().expect("utf-8"), "--pace", "20", "--max-sim-time", "40min"]);
+    // Slow enough (60× real time) that the kill lands before the scout finds anything; the
+    // brain's 1 cm/s approach to a cache makes the mission take most of an hour.
+    let pid = s.start("m", &["--config", config.to_str().expect("utf-8"), "--pace", "60", "--max-sim-time", "2h"]);
     let pids = s.path("m").join("pids.json");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     while !pids.exists() {

@@ -1,0 +1,26 @@
+//! `[brain]`: the rover brain's run-time settings.
+
+use serde::{Deserialize, Serialize};
+
+/// The rover brain's run-time settings (the model's own shape is in its file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BrainSection {
+    /// A trained FSOFM model (`bismarc train --out`); default: the one built into the rover.
+    pub model: Option<std::path::PathBuf>,
+    /// Simulated seconds between two looks (stereo pair → wavelet → FSOFM) while driving.
+    pub perception_period_s: f64,
+    /// Inside this range of a goal the rover looks every tick.
+    pub close_range_m: f64,
+    /// Steer by the FSOFM's memberships. Off (the default until the trained
+    /// map generalizes, see the model's held-out recall): the FFH's obstacle
+    /// stimuli come from the bumper alone, and the FSOFM still runs at the
+    /// perception rate for the landmark map and the logs.
+    pub vision_steering: bool,
+}
+
+impl Default for BrainSection {
+    fn default() -> Self {
+        Self { model: None, perception_period_s: 0.5, close_range_m: 10.0, vision_steering: false }
+    }
+}
