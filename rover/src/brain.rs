@@ -57,6 +57,9 @@ pub struct Brain {
     last_look: Option<u64>,
     best_goal_m: f32,
     last_target: Option<Target>,
+    /// The left image of the last look, kept for the site views the scout sends.
+    last_view: Vec<u8>,
+    last_view_size: (u16, u16),
     /// Figures for the log: looks taken.
     pub looks: u64,
 }
@@ -79,6 +82,8 @@ impl Brain {
             last_look: None,
             best_goal_m: f32::INFINITY,
             last_target: None,
+            last_view: Vec::new(),
+            last_view_size: (0, 0),
             looks: 0,
         }
     }
@@ -101,6 +106,10 @@ impl Brain {
             return;
         }
         self.vision.features(images.stereo, w, h, &mut self.features);
+        // Sized once, on the first look; a copy of 32 KB per look.
+        self.last_view.resize(w * h, 0);
+        self.last_view.copy_from_slice(&images.stereo[..w * h]);
+        self.last_view_size = (images.width, images.height);
         self.memberships = self.map.recall(&self.features);
         self.looks += 1;
     }
@@ -182,6 +191,22 @@ impl Brain {
         });
         let speed = if target == Target::Stay { 0.0 } else { decision.speed_mps };
         (motion(pose.heading_rad, decision.direction_rad, speed), decision)
+    }
+
+    /// The last view, wavelet-compressed to `budget_bytes` (paper §5: the
+    /// scout's views of a cache site), if the rover has looked at all.
+    pub fn compressed_view(&self, budget_bytes: usize) -> Option<Vec<u8>> {
+        let (w, h) = self.last_view_size;
+        if self.last_view.is_empty() {
+            return None;
+        }
+        match protocol::codec::encode(&self.last_view, w, h, budget_bytes) {
+            Ok(bytes) => Some(bytes),
+            Err(e) => {
+                tracing::warn!(error = %e, "cannot compress the site view");
+                None
+            }
+        }
     }
 
     /// Seconds the approach has been stuck (the temporal penalty's count).

@@ -84,6 +84,8 @@ const WAYPOINT_STUCK_S: f32 = 120.0;
 /// adds three label steps to the one or two of ordinary slope and roughness
 /// (the paper's 2 cm/s).
 const ROCKY_LABEL: u8 = 5;
+/// Bytes of a site view on the air: 0.5 bit a pixel of a 256 × 128 image.
+const SITE_VIEW_BYTES: usize = 2048;
 /// A path segment goes out at most this often.
 const PATH_PERIOD_TICKS: u64 = 600;
 
@@ -222,6 +224,11 @@ impl Controller {
                     });
                     self.send(&RadioMessage::CacheFound { cache: goal.cache, x_m, y_m });
                     self.record_cache(s, goal.cache);
+                    // The view of the site, wavelet-compressed to 0.5 bit a pixel, for the lander and the rest.
+                    if let Some(data) = self.brain.compressed_view(SITE_VIEW_BYTES) {
+                        let view = u16::from(goal.cache);
+                        self.send(&RadioMessage::Image { view, chunk: 0, chunks: 1, data });
+                    }
                     if matches!(self.task, Task::Search { hint, .. } if hint == c) {
                         self.task = self.next_search(0);
                     }
