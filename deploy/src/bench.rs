@@ -125,11 +125,13 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Mean µs of a stereo pair and of a goal image, at poses spread over the default zone.
+/// µs of a stereo pair and of a goal image, at 40 poses spread over the default zone: the
+/// median over rounds of the mean per image. Timed in this thread's CPU time, so that other
+/// processes on the machine (a build, another mission) do not count; each round renders all
+/// 40 poses, so every frame reads terrain the previous one did not.
 fn render_costs() -> anyhow::Result<(f64, f64)> {
     let config = MissionConfig::default();
     let terrain = world::terrain::Terrain::new(&config.terrain)?;
-    let mut cams = world::view::Cameras::default();
     let size = terrain.size_m();
     let poses: Vec<(f64, f64, f64)> = (0..40)
         .map(|k| {
@@ -137,30 +139,32 @@ fn render_costs() -> anyhow::Result<(f64, f64)> {
             (size * (0.2 + 0.6 * (f * 0.37).fract()), size * (0.2 + 0.6 * (f * 0.61).fract()), f * 0.7)
         })
         .collect();
-    // Warm the rock tiles and buffers first: the mission renders where it already is.
-    for &(x, y, h) in &poses {
-        cams.render(&terrain, x, y, h, &[]);
-    }
-    let (mut stereo, mut goal) = (0.0, 0.0);
-    let rounds = 5;
     let mut rocks = Vec::new();
+    let scenes: Vec<_> =
+        poses.iter().map(|&(x, y, h)| world::view::WorldScene::around(&terrain, x, y, h, &[], &mut rocks)).collect();
     let mut stereo_r = world::sensors::Renderer::new(world::sensors::CameraModel::stereo());
     let mut goal_r = world::sensors::Renderer::new(world::sensors::CameraModel::goal());
-    let mut out = vec![0u8; 2 * 256 * 128];
+    let mut out = vec![0u8; 2 * world::sensors::CameraModel::stereo().image_len()];
     let mut gout = vec![0u8; world::sensors::CameraModel::goal().image_len()];
-    for _ in 0..rounds {
-        for &(x, y, h) in &poses {
-            let scene = world::view::WorldScene::around(&terrain, x, y, h, &[], &mut rocks);
-            let t0 = Instant::now();
-            stereo_r.render_stereo(&scene, x, y, h, &mut out);
-            stereo += t0.elapsed().as_secs_f64();
-            let t1 = Instant::now();
-            goal_r.render_mono(&scene, x, y, h, &mut gout);
-            goal += t1.elapsed().as_secs_f64();
+    let cpu = || crate::campaign::runner::thread_cpu_s().context("this thread's CPU clock");
+    let (mut stereo, mut goal) = (Vec::new(), Vec::new());
+    // Round 0 warms the rock tiles and the buffers (a mission renders where it already was).
+    for round in 0..=15 {
+        let t0 = cpu()?;
+        for (scene, &(x, y, h)) in scenes.iter().zip(&poses) {
+            stereo_r.render_stereo(scene, x, y, h, &mut out);
+        }
+        let t1 = cpu()?;
+        for (scene, &(x, y, h)) in scenes.iter().zip(&poses) {
+            goal_r.render_mono(scene, x, y, h, &mut gout);
+        }
+        let t2 = cpu()?;
+        if round > 0 {
+            stereo.push((t1 - t0) * 1e6 / poses.len() as f64);
+            goal.push((t2 - t1) * 1e6 / poses.len() as f64);
         }
     }
-    let n = (rounds * poses.len()) as f64;
-    Ok((stereo * 1e6 / n, goal * 1e6 / n))
+    Ok((median(&mut stereo), median(&mut goal)))
 }
 
 /// Mean µs of one world step of three driving rovers (no cameras, no IPC).

@@ -17,7 +17,7 @@ use protocol::clock::SimDuration;
 mod events;
 mod export;
 mod pictures;
-mod runner;
+pub(crate) mod runner;
 mod seeds;
 mod store;
 mod table;

@@ -281,7 +281,7 @@ fn thin(points: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
 }
 
 /// CPU seconds this thread has used.
-fn thread_cpu_s() -> Option<f64> {
+pub(crate) fn thread_cpu_s() -> Option<f64> {
     nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID)
         .ok()
         .map(|t| t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)

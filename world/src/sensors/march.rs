@@ -1,10 +1,21 @@
 //! The front-to-back march of one camera's columns over the ground cache,
-//! ring by ring (all columns advance one ring at a time: the ring's cache
-//! row is read contiguously, and the columns are independent work), with a
-//! y-buffer per column, objects drawn at their entry depth, haze down to the
-//! horizon and sky above. Pixels are written column-major, then transposed.
+//! ring by ring, with a y-buffer per column, objects drawn at their entry
+//! depth, haze down to the horizon and sky above.
+//!
+//! The image is drawn row-major, as it is delivered, and the ground of a
+//! ring is drawn a block of [`BLOCK`] neighbouring columns at a time, row by
+//! row over the rows the block's columns fill: each row of a block is a few
+//! vector operations (shade, clamp, mask, store) with no branch per column.
+//! Why: per column the work of a ring is one to a few pixels, and a
+//! column-at-a-time march spent its time in the per-column control flow, not
+//! in the pixels. Neighbouring columns see neighbouring ground, so a block's
+//! columns fill nearly the same rows and the masked rows cost little. The
+//! columns an object enters at a ring go the scalar way, column by column.
 
 use super::shapes::Hit;
+
+/// Columns drawn together: four SSE vectors of floats.
+const BLOCK: usize = 16;
 
 /// One ring as the camera being drawn reads it.
 #[derive(Clone, Copy, Debug, Default)]
@@ -24,35 +35,19 @@ pub(super) struct Sample {
     pub shade: f32,
 }
 
-/// The march state of one column. Rows from `ybuf` down are drawn; a sample
-/// at row r fills pixel rows from ⌈r − ½⌉, so it fills some iff r ≤ ybuf − ½ =
-/// `fills_below`. Its objects are `hits[next_hit..end_hit]`, nearest first.
-#[derive(Clone, Copy, Debug, Default)]
-struct ColumnState {
-    fills_below: f32,
-    next_hit_m: f32,
-    ybuf: i32,
-    next_hit: usize,
-    end_hit: usize,
-}
-
-impl ColumnState {
-    /// A full column (`ybuf` ≤ 0) fills nothing more: NaN compares false with any row.
-    fn set_ybuf(&mut self, ybuf: i32) {
-        self.ybuf = ybuf;
-        self.fills_below = if ybuf > 0 { ybuf as f32 - 0.5 } else { f32::NAN };
-    }
-
-    fn has_hits(&self) -> bool {
-        self.next_hit < self.end_hit
-    }
-}
-
-/// The march state of one camera's columns, and this ring's and the previous
-/// ring's ground sample per column (as arrays, computed a ring at a time).
+/// The march state of one camera's columns, as arrays (one entry per
+/// column), and this ring's and the previous ring's ground sample per column.
+/// Rows from `ybuf[u]` down are drawn in column u (a whole number, ≥ 0, as a
+/// float so the block loops compare it with rows in the same lanes); its
+/// objects are `hits[next_hit[u]..end_hit[u]]`, nearest first.
 #[derive(Debug, Default)]
 pub(super) struct Columns {
-    states: Vec<ColumnState>,
+    ybuf: Vec<f32>,
+    next_hit_m: Vec<f32>,
+    next_hit: Vec<usize>,
+    end_hit: Vec<usize>,
+    /// The nearest `next_hit_m` of all columns: rings before it draw ground only.
+    next_object_m: f32,
     rows: Vec<f32>,
     shades: Vec<f32>,
     previous_rows: Vec<f32>,
@@ -62,7 +57,11 @@ pub(super) struct Columns {
 impl Columns {
     pub(super) fn new(width: usize) -> Self {
         Self {
-            states: vec![ColumnState::default(); width],
+            ybuf: vec![0.0; width],
+            next_hit_m: vec![f32::INFINITY; width],
+            next_hit: vec![0; width],
+            end_hit: vec![0; width],
+            next_object_m: f32::INFINITY,
             rows: vec![0.0; width],
             shades: vec![0.0; width],
             previous_rows: vec![0.0; width],
@@ -74,31 +73,124 @@ impl Columns {
     pub(super) fn reset(&mut self, height: usize, hits: &[Hit], hit_ends: &[usize]) {
         self.previous_rows.fill(f32::INFINITY);
         self.previous_shades.fill(0.0);
+        self.ybuf.fill(height as f32);
         let mut start = 0;
-        for (state, &end) in self.states.iter_mut().zip(hit_ends) {
-            let next_hit_m = if start < end { hits[start].depth_m } else { f32::INFINITY };
-            *state = ColumnState { fills_below: 0.0, next_hit_m, ybuf: 0, next_hit: start, end_hit: end };
-            state.set_ybuf(height as i32);
+        for (u, &end) in hit_ends.iter().enumerate().take(self.ybuf.len()) {
+            self.next_hit[u] = start;
+            self.end_hit[u] = end;
+            self.next_hit_m[u] = if start < end { hits[start].depth_m } else { f32::INFINITY };
             start = end;
         }
+        self.next_object_m = min_by_lanes(&self.next_hit_m);
     }
-}
 
-impl Columns {
     /// Each column's first drawn row (rows above it are still open).
-    pub(super) fn ybufs(&self) -> impl Iterator<Item = i32> + '_ {
-        self.states.iter().map(|s| s.ybuf)
+    pub(super) fn ybufs(&self) -> impl Iterator<Item = i32> + Clone + '_ {
+        self.ybuf.iter().map(|&y| y as i32)
     }
 
     /// After [`Self::reset`]: starts column u with rows from `ybufs[u]` down drawn already, and the
     /// previous ring's samples at `rows`, `shades` (the march then goes on from a later ring).
     pub(super) fn resume(&mut self, ybufs: impl Iterator<Item = i32>, rows: &[f32], shades: &[f32]) {
-        for (state, ybuf) in self.states.iter_mut().zip(ybufs) {
-            state.set_ybuf(ybuf);
+        for (y, ybuf) in self.ybuf.iter_mut().zip(ybufs) {
+            *y = ybuf.max(0) as f32;
         }
-        let width = self.states.len();
+        let width = self.ybuf.len();
         self.previous_rows.copy_from_slice(&rows[..width]);
         self.previous_shades.copy_from_slice(&shades[..width]);
+    }
+
+    /// Draws column u's objects entered before `depth_m` and the ground up to this ring's `sample`.
+    fn advance_with_objects(&mut self, u: usize, image: &mut Image<'_>, sample: Sample, depth_m: f32, hits: &[Hit]) {
+        let near = Sample { row: self.previous_rows[u], shade: self.previous_shades[u] };
+        let top = first_row(sample.row);
+        let mut ybuf = self.ybuf[u] as i32;
+        let mut next = self.next_hit[u];
+        while next < self.end_hit[u] && hits[next].depth_m <= depth_m {
+            let hit = &hits[next];
+            let base = first_row(hit.base_row).max(top);
+            if base < ybuf {
+                image.fill_ground(u, base, ybuf, near, sample);
+                ybuf = base;
+            }
+            ybuf = ybuf.min(image.draw_object(u, hit, ybuf));
+            next += 1;
+        }
+        if top < ybuf {
+            image.fill_ground(u, top, ybuf, near, sample);
+            ybuf = top;
+        }
+        let ybuf = ybuf.max(0);
+        if ybuf == 0 {
+            next = self.end_hit[u];
+        }
+        self.ybuf[u] = ybuf as f32;
+        self.next_hit[u] = next;
+        self.next_hit_m[u] = if next < self.end_hit[u] { hits[next].depth_m } else { f32::INFINITY };
+    }
+
+    /// Draws the ground this ring (`rows`, `shades`) adds to every column, [`BLOCK`] columns at a
+    /// time (the last few, if the width is not a multiple, one by one).
+    fn ground(&mut self, image: &mut Image<'_>) {
+        let full = self.ybuf.len() / BLOCK * BLOCK;
+        for u0 in (0..full).step_by(BLOCK) {
+            let at = |v: &[f32]| -> [f32; BLOCK] { v[u0..u0 + BLOCK].try_into().expect("a block") };
+            let (rows, shades, near_rows, near_shades) =
+                (at(&self.rows), at(&self.shades), at(&self.previous_rows), at(&self.previous_shades));
+            let ybuf: &mut [f32; BLOCK] = (&mut self.ybuf[u0..u0 + BLOCK]).try_into().expect("a block");
+            let ring = Block { rows: &rows, shades: &shades };
+            ground_block(ring, Block { rows: &near_rows, shades: &near_shades }, ybuf, image, u0);
+        }
+        for u in full..self.ybuf.len() {
+            let one = |v: &[f32]| [v[u]];
+            let ring = Block { rows: &one(&self.rows), shades: &one(&self.shades) };
+            let near = Block { rows: &one(&self.previous_rows), shades: &one(&self.previous_shades) };
+            let ybuf: &mut [f32; 1] = (&mut self.ybuf[u..=u]).try_into().expect("one column");
+            ground_block(ring, near, ybuf, image, u);
+        }
+    }
+
+    /// Draws column u's objects not reached by the march (those beyond its last ring).
+    fn draw_remaining_objects(&mut self, u: usize, image: &mut Image<'_>, hits: &[Hit]) {
+        let mut ybuf = self.ybuf[u] as i32;
+        for hit in &hits[self.next_hit[u]..self.end_hit[u]] {
+            ybuf = ybuf.min(image.draw_object(u, hit, ybuf));
+        }
+        self.ybuf[u] = ybuf.max(0) as f32;
+        self.next_hit[u] = self.end_hit[u];
+        self.next_hit_m[u] = f32::INFINITY;
+    }
+}
+
+/// A row-major image being drawn.
+pub(super) struct Image<'a> {
+    pub pixels: &'a mut [u8],
+    pub width: usize,
+}
+
+impl Image<'_> {
+    /// Fills rows `from..to` of column u with ground: the straight line from the `far` sample's
+    /// shade at its row to the `near` sample's at its row, held at the nearer one's below it
+    /// (`near.row` may be infinite: no nearer sample). Shades are within 0–255.
+    fn fill_ground(&mut self, u: usize, from: i32, to: i32, near: Sample, far: Sample) {
+        let (from, to) = (from.max(0) as usize, to.max(0) as usize);
+        let span = near.row - far.row;
+        let per_row = if span > 0.0 { (near.shade - far.shade) / span } else { 0.0 };
+        let (lo, hi) = (min(far.shade, near.shade), max(far.shade, near.shade));
+        let mut v = far.shade + per_row * (from as f32 + 0.5 - far.row);
+        for r in from..to {
+            self.pixels[r * self.width + u] = gray(min(max(lo, v), hi));
+            v += per_row;
+        }
+    }
+
+    /// Draws an object in column u from its top down to `ybuf`; returns its first row.
+    fn draw_object(&mut self, u: usize, hit: &Hit, ybuf: i32) -> i32 {
+        let top = first_row(hit.top_row).max(0);
+        for r in top..ybuf {
+            self.pixels[r as usize * self.width + u] = hit.shade_at(r as f32 + 0.5) as u8;
+        }
+        top
     }
 }
 
@@ -112,17 +204,17 @@ pub(super) struct Ground<'a> {
     pub sky: &'a [u8],
 }
 
-/// Draws every column into `pixels` (column-major, top first).
-pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
-    march_rings(ground, columns, hits, pixels);
-    finish(ground, columns, hits, pixels);
+/// Draws every column into the row-major `image`.
+pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], image: &mut Image<'_>) {
+    march_rings(ground, columns, hits, image);
+    finish(ground, columns, hits, image);
 }
 
 /// Draws the rings `ground.steps` (and the objects entered on the way), stopping early once no
 /// later ring can fill anything; the columns are left open for more (`finish`, `finish_objects`).
-pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
-    let width = columns.states.len();
-    let height = ground.sky.len();
+#[allow(clippy::needless_bitwise_bool, reason = "no branch per column: the any-test vectorizes")]
+pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], image: &mut Image<'_>) {
+    let width = columns.ybuf.len();
     for step in ground.steps {
         // This ring's samples for all columns at once (loops the compiler vectorizes).
         let r = &ground.rows[step.index..=step.index + width];
@@ -131,125 +223,181 @@ pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hi
             *row = r[u] + (r[u + 1] - r[u]) * step.blend;
             *shade = s[u] + (s[u + 1] - s[u]) * step.blend;
         }
-        let (rows, shades) = (&columns.rows[..width], &columns.shades[..width]);
-        let (near_rows, near_shades) = (&columns.previous_rows[..width], &columns.previous_shades[..width]);
-        let states = &mut columns.states[..width];
-        for u in 0..width {
-            let state = &mut states[u];
-            let row = rows[u];
-            if step.depth_m >= state.next_hit_m {
-                let sample = Sample { row, shade: shades[u] };
-                let near = Sample { row: near_rows[u], shade: near_shades[u] };
-                advance_with_objects(state, &mut pixels[u * height..][..height], sample, near, step.depth_m, hits);
-            } else if row <= state.fills_below {
-                // The common case: ground only.
-                let pixels = &mut pixels[u * height..][..height];
-                let top = first_row(row);
-                if state.ybuf - top == 1 {
-                    // Far away most rings add one row: interpolate at its centre only.
-                    let (near_row, near_shade, shade) = (near_rows[u], near_shades[u], shades[u]);
-                    // (The previous ring may lie anywhere if something nearer hid it: clamp.)
-                    let w = min(1.0, max(0.0, (top as f32 + 0.5 - row) / (near_row - row)));
-                    pixels[top as usize] = gray(shade + (near_shade - shade) * w);
-                } else {
-                    let sample = Sample { row, shade: shades[u] };
-                    fill_ground(pixels, top, state.ybuf, Sample { row: near_rows[u], shade: near_shades[u] }, sample);
+        if step.depth_m >= columns.next_object_m {
+            for u0 in (0..width).step_by(BLOCK) {
+                let u1 = (u0 + BLOCK).min(width);
+                // Most blocks enter no object at a ring: one vector compare tells.
+                if !columns.next_hit_m[u0..u1].iter().fold(false, |any, &m| any | (step.depth_m >= m)) {
+                    continue;
                 }
-                state.set_ybuf(top);
+                for u in u0..u1 {
+                    if step.depth_m >= columns.next_hit_m[u] {
+                        let sample = Sample { row: columns.rows[u], shade: columns.shades[u] };
+                        columns.advance_with_objects(u, image, sample, step.depth_m, hits);
+                    }
+                }
             }
+            columns.next_object_m = min_by_lanes(&columns.next_hit_m);
         }
+        columns.ground(image);
         std::mem::swap(&mut columns.rows, &mut columns.previous_rows);
         std::mem::swap(&mut columns.shades, &mut columns.previous_shades);
         // Done when no later ring can fill any column: objects still ahead
         // cannot be covered by ground any more, and `finish` draws them.
-        if highest_fill(&columns.states) <= step.reach_after.max(0) as f32 - 0.5 {
+        if max_by_lanes(&columns.ybuf) <= step.reach_after.max(0) as f32 {
             break;
         }
     }
 }
 
+/// One ring's (or the previous ring's) samples over a block of `N` columns.
+#[derive(Clone, Copy)]
+struct Block<'a, const N: usize> {
+    rows: &'a [f32; N],
+    shades: &'a [f32; N],
+}
+
+/// Draws the ground a ring adds to the columns `u0..u0 + N` (`N` a constant, so every loop is
+/// straight vector code): in each column the rows from the ring's row to the y-buffer, shaded
+/// along the straight line to the previous ring's sample (as [`Image::fill_ground`]); lowers
+/// the y-buffers to the ring.
+#[allow(clippy::needless_bitwise_bool, reason = "the row mask is a vector and, not a branch per column")]
+fn ground_block<const N: usize>(
+    ring: Block<'_, N>,
+    near: Block<'_, N>,
+    ybuf: &mut [f32; N],
+    image: &mut Image<'_>,
+    u0: usize,
+) {
+    let (mut top, mut first, mut per_row) = ([0f32; N], [0f32; N], [0f32; N]);
+    let (mut lo, mut hi, mut from, mut to) = ([0f32; N], [0f32; N], [0f32; N], [0f32; N]);
+    for i in 0..N {
+        let (row, shade, near_row, near_shade) = (ring.rows[i], ring.shades[i], near.rows[i], near.shades[i]);
+        let t = first_row_f(row);
+        let span = near_row - row;
+        let per = if span > 0.0 { (near_shade - shade) / span } else { 0.0 };
+        top[i] = t;
+        per_row[i] = per;
+        // Shade at row r (its centre r + ½) is first + per·r.
+        first[i] = shade + per * (0.5 - row);
+        lo[i] = min(shade, near_shade);
+        hi[i] = max(shade, near_shade);
+        let fills = t < ybuf[i];
+        from[i] = if fills { t } else { f32::INFINITY };
+        to[i] = if fills { ybuf[i] } else { f32::NEG_INFINITY };
+    }
+    let (r0, r1) = (max(0.0, min_by_lanes(&from)), max_by_lanes(&to));
+    if r1 > r0 {
+        for r in r0 as usize..r1 as usize {
+            let rf = r as f32;
+            let dst: &mut [u8; N] = (&mut image.pixels[r * image.width + u0..][..N]).try_into().expect("a block");
+            let mut out = *dst;
+            for i in 0..N {
+                let v = gray(min(max(lo[i], first[i] + per_row[i] * rf), hi[i]));
+                out[i] = if (rf >= top[i]) & (rf < ybuf[i]) { v } else { out[i] };
+            }
+            *dst = out;
+        }
+    }
+    for i in 0..N {
+        ybuf[i] = max(0.0, min(ybuf[i], top[i]));
+    }
+}
+
 /// Ends every column: the objects beyond the last ring marched, the haze down to the horizon, the sky.
-pub(super) fn finish(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
-    let height = ground.sky.len();
-    let last = columns.previous_rows.iter().zip(&columns.previous_shades);
-    for ((state, (&row, &shade)), column) in columns.states.iter_mut().zip(last).zip(pixels.chunks_exact_mut(height)) {
-        finish_column(ground, state, Sample { row, shade }, hits, column);
+pub(super) fn finish(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], image: &mut Image<'_>) {
+    finish_objects(columns, hits, image);
+    let horizon = max(0.0, first_row_f(ground.horizon_row));
+    let width = columns.ybuf.len();
+    // The haze is the last ring's shade held down to the horizon (none where no ring was marched).
+    let mut haze_until = [0f32; BLOCK];
+    let mut haze = [0u8; BLOCK];
+    for (k, ybuf) in columns.ybuf.chunks_mut(BLOCK).enumerate() {
+        let u0 = k * BLOCK;
+        let n = ybuf.len();
+        for i in 0..n {
+            let (row, shade) = (columns.previous_rows[u0 + i], columns.previous_shades[u0 + i]);
+            haze[i] = gray(min(max(0.0, shade), 255.0));
+            haze_until[i] = if row.is_finite() { horizon } else { f32::INFINITY };
+        }
+        let rows = max_by_lanes(ybuf) as usize;
+        for r in 0..rows.min(ground.sky.len()) {
+            let (rf, sky) = (r as f32, ground.sky[r]);
+            let dst = &mut image.pixels[r * width + u0..][..n];
+            for i in 0..n {
+                let v = if rf >= haze_until[i] { haze[i] } else { sky };
+                dst[i] = if rf < ybuf[i] { v } else { dst[i] };
+            }
+        }
+        ybuf.fill(0.0);
     }
 }
 
 /// Draws every column's objects not reached by the march (those beyond its last ring), nothing else.
-pub(super) fn finish_objects(columns: &mut Columns, hits: &[Hit], pixels: &mut [u8]) {
-    let height = pixels.len() / columns.states.len().max(1);
-    for (state, column) in columns.states.iter_mut().zip(pixels.chunks_exact_mut(height)) {
-        draw_remaining_objects(state, hits, column);
+pub(super) fn finish_objects(columns: &mut Columns, hits: &[Hit], image: &mut Image<'_>) {
+    for u in 0..columns.ybuf.len() {
+        if columns.next_hit[u] < columns.end_hit[u] {
+            columns.draw_remaining_objects(u, image, hits);
+        }
     }
+    columns.next_object_m = f32::INFINITY;
 }
 
-fn draw_remaining_objects(state: &mut ColumnState, hits: &[Hit], pixels: &mut [u8]) {
-    for hit in &hits[state.next_hit..state.end_hit] {
-        state.set_ybuf(state.ybuf.min(draw_object(pixels, hit, state.ybuf)));
+/// Copies into `image` the pixels of `source` (the same size) that lie above each column's
+/// y-buffer in `columns` (its still-open rows).
+pub(super) fn copy_open(columns: &Columns, source: &[u8], image: &mut Image<'_>) {
+    let width = image.width;
+    // Rows open in every column (the sky, most of the far field) are one contiguous copy.
+    let all_open = min_by_lanes(&columns.ybuf).max(0.0) as usize * width;
+    image.pixels[..all_open].copy_from_slice(&source[..all_open]);
+    let first = all_open / width.max(1);
+    let full = width / BLOCK * BLOCK;
+    for u0 in (0..full).step_by(BLOCK) {
+        let ybuf: &[f32; BLOCK] = columns.ybuf[u0..u0 + BLOCK].try_into().expect("a block");
+        for r in first..max_by_lanes(ybuf) as usize {
+            let (rf, at) = (r as f32, r * width + u0);
+            let src: &[u8; BLOCK] = source[at..at + BLOCK].try_into().expect("a block");
+            let dst: &mut [u8; BLOCK] = (&mut image.pixels[at..at + BLOCK]).try_into().expect("a block");
+            let mut out = *dst;
+            for i in 0..BLOCK {
+                out[i] = if rf < ybuf[i] { src[i] } else { out[i] };
+            }
+            *dst = out;
+        }
     }
-    state.next_hit = state.end_hit;
-}
-
-/// The highest row any column still fills below (−∞ when all are full).
-fn highest_fill(states: &[ColumnState]) -> f32 {
-    max_by_lanes(states.iter().map(|s| s.fills_below))
+    for u in full..width {
+        for r in first..columns.ybuf[u] as usize {
+            image.pixels[r * width + u] = source[r * width + u];
+        }
+    }
 }
 
 /// The largest of some floats, ignoring NaN (−∞ for none), in eight independent running
-/// maxima: one long chain of dependent `maxss` would stall on its latency.
-pub(super) fn max_by_lanes(values: impl Iterator<Item = f32>) -> f32 {
+/// maxima over eight-value chunks (two vector `maxps` a chunk): one long chain of dependent
+/// `maxss` would stall on its latency.
+pub(super) fn max_by_lanes(values: &[f32]) -> f32 {
     let mut lanes = [f32::NEG_INFINITY; 8];
-    for (i, v) in values.enumerate() {
-        lanes[i % 8] = max(lanes[i % 8], v);
-    }
-    lanes.into_iter().fold(f32::NEG_INFINITY, max)
-}
-
-/// The column, with an object entered before `depth_m`, meets a ring there
-/// (its ground at `sample`, the previous ring's at `near`): draws the objects
-/// entered before it, each after the ground in front of its base, then the
-/// ground up to the ring.
-fn advance_with_objects(
-    state: &mut ColumnState,
-    pixels: &mut [u8],
-    sample: Sample,
-    near: Sample,
-    depth_m: f32,
-    hits: &[Hit],
-) {
-    let top = first_row(sample.row);
-    while state.has_hits() && hits[state.next_hit].depth_m <= depth_m {
-        let hit = &hits[state.next_hit];
-        let base = first_row(hit.base_row).max(top);
-        if base < state.ybuf {
-            fill_ground(pixels, base, state.ybuf, near, sample);
-            state.set_ybuf(base);
+    let chunks = values.chunks_exact(8);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane = max(*lane, v);
         }
-        state.set_ybuf(state.ybuf.min(draw_object(pixels, hit, state.ybuf)));
-        state.next_hit += 1;
     }
-    if top < state.ybuf {
-        fill_ground(pixels, top, state.ybuf, near, sample);
-        state.set_ybuf(top);
-    }
-    if state.ybuf <= 0 {
-        state.next_hit = state.end_hit;
-    }
-    state.next_hit_m = if state.has_hits() { hits[state.next_hit].depth_m } else { f32::INFINITY };
+    rest.iter().chain(&lanes).fold(f32::NEG_INFINITY, |a, &b| max(a, b))
 }
 
-/// Objects beyond the last ring, the haze out to the horizon, the sky.
-fn finish_column(ground: &Ground<'_>, state: &mut ColumnState, last: Sample, hits: &[Hit], pixels: &mut [u8]) {
-    draw_remaining_objects(state, hits, pixels);
-    let horizon = first_row(ground.horizon_row);
-    if horizon < state.ybuf && last.row.is_finite() {
-        fill_ground(pixels, horizon, state.ybuf, last, last);
-        state.set_ybuf(horizon);
+/// The smallest of some floats, ignoring NaN (+∞ for none), as [`max_by_lanes`].
+fn min_by_lanes(values: &[f32]) -> f32 {
+    let mut lanes = [f32::INFINITY; 8];
+    let chunks = values.chunks_exact(8);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane = min(*lane, v);
+        }
     }
-    let sky = state.ybuf.max(0) as usize;
-    pixels[..sky].copy_from_slice(&ground.sky[..sky]);
+    rest.iter().chain(&lanes).fold(f32::INFINITY, |a, &b| min(a, b))
 }
 
 /// The larger of two floats, `a` if `b` is NaN (one `maxss`, unlike `f32::max`).
@@ -283,20 +431,10 @@ pub(super) fn first_row(row: f32) -> i32 {
     (r + ROUNDER).to_bits() as i32 - ROUNDER.to_bits() as i32
 }
 
-/// Fills rows `from..to` of a column with ground: the straight line from the
-/// `far` sample's shade at its row to the `near` sample's at its row, held at
-/// the nearer one's below it (`near.row` may be infinite: no nearer sample).
-/// Shades are within 0–255.
-fn fill_ground(pixels: &mut [u8], from: i32, to: i32, near: Sample, far: Sample) {
-    let (from, to) = (from.max(0) as usize, to.max(0) as usize);
-    let span = near.row - far.row;
-    let per_row = if span > 0.0 { (near.shade - far.shade) / span } else { 0.0 };
-    let (lo, hi) = (far.shade.min(near.shade), far.shade.max(near.shade));
-    let mut v = far.shade + per_row * (from as f32 + 0.5 - far.row);
-    for px in pixels.get_mut(from..to).unwrap_or_default() {
-        *px = gray(min(max(lo, v), hi));
-        v += per_row;
-    }
+/// [`first_row`] as a float (the same whole number), for the block loops.
+fn first_row_f(row: f32) -> f32 {
+    let r = min(max(-1.0, row), 1_048_576.0);
+    (r + ROUNDER) - ROUNDER
 }
 
 /// A shade within 0–255 as a gray level, rounded (in the low mantissa bits
@@ -305,83 +443,9 @@ fn gray(shade: f32) -> u8 {
     (shade + ROUNDER).to_bits() as u8
 }
 
-/// Draws an object from its top down to `ybuf`; returns its first row.
-fn draw_object(pixels: &mut [u8], hit: &Hit, ybuf: i32) -> i32 {
-    let top = first_row(hit.top_row).max(0);
-    for i in top..ybuf {
-        pixels[i as usize] = hit.shade_at(i as f32 + 0.5) as u8;
-    }
-    top
-}
-
-/// Writes a column-major image of `height` rows into the row-major `image`,
-/// 8 × 8 blocks at a time (a byte transpose in u64 words), the rest by pixel.
-pub(super) fn transpose(columns: &[u8], height: usize, image: &mut [u8]) {
-    let width = columns.len() / height;
-    let (full_w, full_h) = (width / 8 * 8, height / 8 * 8);
-    for u in (0..full_w).step_by(8) {
-        for r in (0..full_h).step_by(8) {
-            // Word k holds rows r..r+8 of column u+k; after the transpose word j holds row r+j.
-            let mut w = [0u64; 8];
-            for (k, word) in w.iter_mut().enumerate() {
-                let at = (u + k) * height + r;
-                *word = u64::from_le_bytes(columns[at..at + 8].try_into().expect("8 bytes"));
-            }
-            transpose_8x8(&mut w);
-            for (j, word) in w.iter().enumerate() {
-                let at = (r + j) * width + u;
-                image[at..at + 8].copy_from_slice(&word.to_le_bytes());
-            }
-        }
-    }
-    for r in 0..height {
-        let full = if r < full_h { full_w } else { 0 };
-        for u in full..width {
-            image[r * width + u] = columns[u * height + r];
-        }
-    }
-}
-
-/// Transposes an 8 × 8 byte matrix held as 8 little-endian words (word = row,
-/// byte c = column c): swap 4 × 4 blocks, then 2 × 2 blocks, then bytes.
-fn transpose_8x8(w: &mut [u64; 8]) {
-    const HALVES: u64 = 0x0000_0000_FFFF_FFFF;
-    const PAIRS: u64 = 0x0000_FFFF_0000_FFFF;
-    const BYTES: u64 = 0x00FF_00FF_00FF_00FF;
-    for i in 0..4 {
-        let t = ((w[i] >> 32) ^ w[i + 4]) & HALVES;
-        w[i] ^= t << 32;
-        w[i + 4] ^= t;
-    }
-    for i in [0, 1, 4, 5] {
-        let t = ((w[i] >> 16) ^ w[i + 2]) & PAIRS;
-        w[i] ^= t << 16;
-        w[i + 2] ^= t;
-    }
-    for i in [0, 2, 4, 6] {
-        let t = ((w[i] >> 8) ^ w[i + 1]) & BYTES;
-        w[i] ^= t << 8;
-        w[i + 1] ^= t;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn transpose_matches_the_pixelwise_definition() {
-        for (width, height) in [(256, 128), (13, 21), (8, 8), (16, 3)] {
-            let columns: Vec<u8> = (0..width * height).map(|i| (i * 7 + i / 13) as u8).collect();
-            let mut image = vec![0; width * height];
-            transpose(&columns, height, &mut image);
-            for r in 0..height {
-                for u in 0..width {
-                    assert_eq!(image[r * width + u], columns[u * height + r], "{width}×{height} at ({r}, {u})");
-                }
-            }
-        }
-    }
 
     #[test]
     fn first_row_is_the_first_pixel_centre_at_or_below() {
@@ -389,6 +453,7 @@ mod tests {
             [(0.0, 0), (0.49, 0), (0.51, 1), (3.2, 3), (3.9, 4), (-0.7, -1), (-5.0, -1), (1e9, 1 << 20)]
         {
             assert_eq!(first_row(row), expected, "row {row}");
+            assert_eq!(first_row_f(row), expected as f32, "row {row}");
         }
         assert_eq!(first_row(f32::NAN), -1);
     }
@@ -396,9 +461,37 @@ mod tests {
     #[test]
     fn ground_fill_interpolates_between_the_samples() {
         let mut pixels = [0u8; 10];
-        fill_ground(&mut pixels, 2, 10, Sample { row: 8.0, shade: 200.0 }, Sample { row: 2.0, shade: 100.0 });
+        let mut image = Image { pixels: &mut pixels, width: 1 };
+        image.fill_ground(0, 2, 10, Sample { row: 8.0, shade: 200.0 }, Sample { row: 2.0, shade: 100.0 });
         assert_eq!(&pixels[..2], &[0, 0]);
         assert!(pixels[2..8].windows(2).all(|w| w[0] < w[1]), "{pixels:?}");
         assert!((i32::from(pixels[2]) - 108).abs() <= 1 && pixels[8] == 200 && pixels[9] == 200, "{pixels:?}");
+    }
+
+    #[test]
+    fn a_block_of_ground_fills_each_column_from_its_ring_to_its_y_buffer_and_nothing_else() {
+        // Three columns of a 10-row image: the ring at rows 4.2, 6.0 and 9.7 over y-buffers 8, 10, 3.
+        let (width, height) = (3, 10);
+        let mut pixels = vec![7u8; width * height];
+        let mut ybuf = [8.0, 10.0, 3.0];
+        let ring = Block { rows: &[4.2, 6.0, 9.7], shades: &[100.0; 3] };
+        let near = Block { rows: &[f32::INFINITY; 3], shades: &[0.0; 3] };
+        ground_block(ring, near, &mut ybuf, &mut Image { pixels: &mut pixels, width }, 0);
+        let column = |u: usize| (0..height).map(|r| pixels[r * width + u]).collect::<Vec<_>>();
+        assert_eq!(column(0), [7, 7, 7, 7, 100, 100, 100, 100, 7, 7]);
+        assert_eq!(column(1), [7, 7, 7, 7, 7, 7, 100, 100, 100, 100]);
+        assert_eq!(column(2), [7; 10], "a ring below the y-buffer fills nothing");
+        assert_eq!(ybuf, [4.0, 6.0, 3.0]);
+    }
+
+    #[test]
+    fn open_rows_are_copied_and_drawn_ones_kept() {
+        let (width, height) = (2, 4);
+        let mut columns = Columns::new(width);
+        columns.ybuf.copy_from_slice(&[1.0, 3.0]);
+        let source = vec![9u8; width * height];
+        let mut pixels = vec![0u8; width * height];
+        copy_open(&columns, &source, &mut Image { pixels: &mut pixels, width });
+        assert_eq!(pixels, [9, 9, 0, 9, 0, 9, 0, 0]);
     }
 }

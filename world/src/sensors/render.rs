@@ -12,7 +12,9 @@
 //!
 //! Each column is then marched front to back with a y-buffer (the highest
 //! row filled so far; [`march`](super::march) advances all columns a ring at
-//! a time): a ring fills the rows between its projection and the y-buffer,
+//! a time, the ground a block of 16 columns at once, drawing row-major
+//! straight into the delivered image): a ring fills the rows between its
+//! projection and the y-buffer,
 //! shading interpolated from the previous ring; objects cut by the column
 //! are drawn when the march reaches their entry depth; the march stops once
 //! no later ring or object can rise above the y-buffers; the rest down to
@@ -25,28 +27,32 @@
 //! the far objects' cuts are done once instead of twice.
 //!
 //! Cost: the scene is asked for [`Renderer::ground_samples_per_frame`] ground
-//! points per frame (about 10,800 for the stereo pair in 57 rings, 8,600 for
-//! the goal camera in 82), one [`Scene::ground_line`] call per ring. Rings
-//! are 8 % apart close by, where the ground texture gives stereo something to
-//! match, and sparser where flat ground moves less than a row between rings
-//! or the disparity is a fraction of a pixel; far rings sample every other
-//! column.
+//! points per frame (about 5,800 for the stereo pair in 42 rings), one
+//! [`Scene::ground_line`] call per ring. Rings are 12 % apart close by (7 px
+//! of flat ground at the bottom row, 1–2 px from 1 m on; 8 % cost a quarter
+//! more for texture the 1 m render grid does not have), and sparser where
+//! flat ground moves less than a row between rings or the disparity is a
+//! fraction of a pixel; close rings sample a point every 6 cm of ground, far
+//! rings every other column.
 
 use super::camera::{CameraModel, ViewPose};
 use super::march::{
-    finish, finish_objects, first_row, march, march_rings, max, max_by_lanes, min, transpose, Columns, Ground, Step,
+    copy_open, finish, finish_objects, first_row, march, march_rings, max, max_by_lanes, min, Columns, Ground, Image,
+    Step,
 };
 use super::objects::ObjectIndex;
 use super::scene::Scene;
 use super::shapes::{Basis, Hit, Optics, Ray};
 
 /// Ring spacing: each ring is (1 + this / f) times as far as the previous
-/// one, within 2.5–8 % (8 % for the stereo pair, 2.5 % for the long goal
+/// one, within 2.5–12 % (12 % for the stereo pair, 2.5 % for the long goal
 /// camera), so relief of slope s moves about s × this many rows from ring to
 /// ring (up to 9 s for the goal camera, whose work is objects).
-const RING_SPACING_PX: f64 = 4.8;
+const RING_SPACING_PX: f64 = 7.0;
 /// Ground detail worth sampling laterally, metres: closer rings sample every few columns.
-const GROUND_DETAIL_M: f64 = 0.02;
+/// The ground's shading varies over the 1 m render grid (its texture bands are tens of
+/// centimetres wide), so 6 cm loses nothing a 2 cm spacing showed.
+const GROUND_DETAIL_M: f64 = 0.06;
 /// Where a column is this wide on the ground, metres, the rings grow twice as
 /// fast (if they do not already): the stereo disparity is a fraction of a
 /// pixel there (0.5 px at 6 m for the pair).
@@ -105,13 +111,12 @@ pub struct Renderer {
     /// A pair draws rings from this one on once, from its centre, for both cameras (`rings.len()` for
     /// a single camera): their disparity is under half a pixel (0.5 px at 6 m for the pair).
     far_ring: usize,
-    /// The centre camera's steps over those rings, its march state and its far field's pixels; the
-    /// right camera's march state and pixels (the left one's are `columns_state` and `columns`).
+    /// The centre camera's steps over those rings, its march state and its far field's pixels
+    /// (row-major); the right camera's march state (the left one's is `columns_state`).
     far_steps: Vec<Step>,
     far_state: Columns,
-    far_columns: Vec<u8>,
+    far_pixels: Vec<u8>,
     right_state: Columns,
-    right_columns: Vec<u8>,
     objects: ObjectIndex,
     /// This frame's object hits, column by column, where each column's end, and the march state.
     hits: Vec<Hit>,
@@ -120,8 +125,6 @@ pub struct Renderer {
     sky: Vec<u8>,
     /// The horizon row `sky` was painted for (NaN before the first frame): it changes with the pitch only.
     sky_horizon_row: f32,
-    /// The image being drawn, column-major (each column contiguous, top first).
-    columns: Vec<u8>,
 }
 
 /// What one frame shares between the cameras of the pair.
@@ -137,7 +140,7 @@ impl Renderer {
         let below_horizon = (model.height as f64 - model.horizon_row(0.0)).max(1.0);
         // 0.8 of the nearest flat ground the bottom row sees: some margin for ground rising ahead.
         let first_depth = (0.8 * model.mount_height_m * focal_px / below_horizon).max(0.05);
-        let spacing = (RING_SPACING_PX / focal_px).clamp(0.025, 0.08);
+        let spacing = (RING_SPACING_PX / focal_px).clamp(0.025, 0.12);
         let margin = (0.5 * model.baseline_m * focal_px / first_depth).ceil() as usize + 2;
         let mut rings = Vec::new();
         let mut depth_m = first_depth;
@@ -196,9 +199,8 @@ impl Renderer {
             far_ring,
             far_steps: vec![Step::default(); n - far_ring.min(n)],
             far_state: Columns::new(model.width),
-            far_columns: vec![0; model.width * model.height],
+            far_pixels: vec![0; model.width * model.height],
             right_state: Columns::new(model.width),
-            right_columns: vec![0; model.width * model.height],
             rings,
             objects: ObjectIndex::new(model.width),
             hits: Vec::new(),
@@ -206,7 +208,6 @@ impl Renderer {
             columns_state: Columns::new(model.width),
             sky: vec![0; model.height],
             sky_horizon_row: f32::NAN,
-            columns: vec![0; model.width * model.height],
         }
     }
 
@@ -316,7 +317,7 @@ impl Renderer {
                     interpolate(&mut shades[j..=j + stride]);
                 }
             }
-            let highest = max_by_lanes(heights[first..=ring.last_column].iter().copied());
+            let highest = max_by_lanes(&heights[first..=ring.last_column]);
             self.reach[k] = first_row(horizon_row - highest * ring.rows_per_m);
             previous_depth = Some(z);
         }
@@ -369,14 +370,13 @@ impl Renderer {
             horizon_row: frame.optics.horizon_row,
             sky: &self.sky,
         };
-        march(&ground, &mut self.columns_state, &self.hits, &mut self.columns);
-        transpose(&self.columns, height, image);
+        march(&ground, &mut self.columns_state, &self.hits, &mut Image { pixels: image, width: self.model.width });
     }
 
     /// Draws the pair (cameras ∓`half_baseline_m` from the centre): each camera its near rings and
     /// the objects entered there, then the far field once from the centre, where any camera is open.
     fn draw_pair(&mut self, frame: &Frame, half_baseline_m: f32, left: &mut [u8], right: &mut [u8]) {
-        let (height, far) = (self.model.height, self.far_ring);
+        let (width, height, far) = (self.model.width, self.model.height, self.far_ring);
         let split_m = self.rings[far - 1].depth_m as f32;
         let mut steps = std::mem::take(&mut self.steps);
         let mut far_steps = std::mem::take(&mut self.far_steps);
@@ -392,11 +392,12 @@ impl Renderer {
                 &mut self.hits,
                 &mut self.hit_ends,
             );
-            let (state, pixels) = if offset_m < 0.0 {
-                (&mut self.columns_state, &mut self.columns)
+            let (state, image) = if offset_m < 0.0 {
+                (&mut self.columns_state, Image { pixels: &mut *left, width })
             } else {
-                (&mut self.right_state, &mut self.right_columns)
+                (&mut self.right_state, Image { pixels: &mut *right, width })
             };
+            let mut image = image;
             state.reset(height, &self.hits, &self.hit_ends);
             let ground = Ground {
                 rows: &self.rows,
@@ -405,8 +406,8 @@ impl Renderer {
                 horizon_row: frame.optics.horizon_row,
                 sky: &self.sky,
             };
-            march_rings(&ground, state, &self.hits, pixels);
-            finish_objects(state, &self.hits, pixels);
+            march_rings(&ground, state, &self.hits, &mut image);
+            finish_objects(state, &self.hits, &mut image);
         }
         self.steps_for(0.0, far, &mut far_steps);
         let beyond = (split_m, f32::INFINITY);
@@ -423,22 +424,13 @@ impl Renderer {
             horizon_row: frame.optics.horizon_row,
             sky: &self.sky,
         };
-        march_rings(&ground, &mut self.far_state, &self.hits, &mut self.far_columns);
-        finish(&ground, &mut self.far_state, &self.hits, &mut self.far_columns);
+        let mut far_image = Image { pixels: &mut self.far_pixels, width };
+        march_rings(&ground, &mut self.far_state, &self.hits, &mut far_image);
+        finish(&ground, &mut self.far_state, &self.hits, &mut far_image);
         self.steps = steps;
         self.far_steps = far_steps;
-        let far_columns = self.far_columns.chunks_exact(height);
-        for (state, pixels, image) in
-            [(&self.columns_state, &mut self.columns, left), (&self.right_state, &mut self.right_columns, right)]
-        {
-            for ((column, far_column), ybuf) in
-                pixels.chunks_exact_mut(height).zip(far_columns.clone()).zip(state.ybufs())
-            {
-                let open = ybuf.max(0) as usize;
-                column[..open].copy_from_slice(&far_column[..open]);
-            }
-            transpose(pixels, height, image);
-        }
+        copy_open(&self.columns_state, &self.far_pixels, &mut Image { pixels: left, width });
+        copy_open(&self.right_state, &self.far_pixels, &mut Image { pixels: right, width });
     }
 }
 
