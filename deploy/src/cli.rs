@@ -113,6 +113,10 @@ pub struct RunArgs {
     /// A trained FSOFM model for every rover's brain (`bismarc train --out`). Default: the built-in one.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
+    /// What the lander does when a rover's process dies (overrides `[fleet] on_rover_death`):
+    /// leave-dead (a lost rover, the default) or restart (from its last checkpoint).
+    #[arg(long, value_name = "POLICY")]
+    pub on_rover_death: Option<protocol::config::OnRoverDeath>,
     /// Shorthand for --fault kill:NAME@TIME (repeatable).
     #[arg(long = "kill", value_name = "NAME@TIME", value_parser = parse_kill)]
     pub kills: Vec<protocol::fault::Fault>,

@@ -57,6 +57,9 @@ pub fn load(args: &RunArgs) -> Result<MissionConfig, ConfigError> {
         // Absolute, because the rover processes read it from the run folder's config.json.
         config.brain.model = Some(std::path::absolute(m).unwrap_or_else(|_| m.clone()));
     }
+    if let Some(policy) = args.on_rover_death {
+        config.fleet.on_rover_death = policy;
+    }
     if let Some(d) = args.max_sim_time {
         config.mission.max_sim_time = format!("{}s", d.seconds);
     }

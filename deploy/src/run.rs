@@ -143,6 +143,7 @@ pub fn run_processes(
                     pid: lander.as_raw(),
                     exit: None,
                     peak_rss_bytes: 0,
+                    restarts: 0,
                 }],
                 0.0,
                 interrupted,

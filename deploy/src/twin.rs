@@ -12,10 +12,12 @@ use anyhow::Context;
 
 use lander::report::{ProcessEntry, Report};
 use lander::station::{MissionRecord, Station};
+use protocol::config::OnRoverDeath;
 use protocol::config::{MissionConfig, ParticipantSpec};
 use protocol::lockstep::{run_participant, Participant};
 use protocol::names::{MissionNames, Role};
 use protocol::transport::memory::MemoryTransport;
+use rover::checkpoint::{BrainSpec, CheckpointStore, Resumable};
 use rover::Controller;
 use world::shell::{run_world, RunStats, ShellOptions};
 use world::{World, WorldOptions};
@@ -55,13 +57,24 @@ pub fn run_threads(
 /// One participant's index, name and brain.
 pub type Brain = (u8, String, Box<dyn Participant + Send>);
 
-/// The brain of each participant of the mission.
+/// The brain of each participant of the mission. Under the restart policy
+/// each rover is a [`Resumable`] that checkpoints into `run_dir/checkpoints/`
+/// and resumes from there when the world takes it back, as a restarted
+/// `bismarc-rover` does: the same ticks, the same checkpoint, the same events.
+///
+/// One thing differs: a kill in the twin only retires the thread (there is
+/// no process), so the twin restarts exactly on the world's schedule, while
+/// the real fleet also depends on the new process starting within the
+/// world's start-up limit (60 s wall). A death seen only by the lander
+/// (an outside `kill -9`) falls on a tick the wall clock decides, in any case.
 pub fn mission_brains(
     participants: &[ParticipantSpec],
     record: Option<Station>,
     config: &MissionConfig,
     seed: u64,
+    run_dir: &Path,
 ) -> anyhow::Result<Vec<Brain>> {
+    let restart = config.fleet.on_rover_death == OnRoverDeath::Restart;
     let mut station = record;
     let model = rover::model_for(&config.brain)?;
     Ok(participants
@@ -72,7 +85,17 @@ pub fn mission_brains(
                 Role::Lander => {
                     Box::new(station.take().unwrap_or_else(|| Station::new(i as u8, participants.to_vec())))
                 }
-                role => Box::new(Controller::with_brain(i as u8, role, model.clone(), &config.brain, seed)),
+                role => {
+                    let controller = Controller::with_brain(i as u8, role, model.clone(), &config.brain, seed);
+                    if restart {
+                        let store = CheckpointStore::new(CheckpointStore::dir_in(run_dir), &p.name);
+                        let spec = BrainSpec { model: model.clone(), brain: config.brain.clone(), seed };
+                        let period = config.fleet.checkpoint_period_ticks();
+                        Box::new(Resumable::new(controller, i as u8, spec, store, period, &p.name))
+                    } else {
+                        Box::new(controller)
+                    }
+                }
             };
             (i as u8, p.name.clone(), brain)
         })
@@ -126,7 +149,7 @@ pub fn run_in_process(
         eprintln!("bismarc: note: --in-process leaves out hang faults (there is no process to SIGSTOP)");
     }
     let (station, record_rx) = recording_station(&participants, faults);
-    let brains = mission_brains(&participants, Some(station), config, seed)?;
+    let brains = mission_brains(&participants, Some(station), config, seed, run_dir)?;
     let (world, stats) = run_threads(&names, world, brains, &shell, &mut events, &shutdown)?;
     let record = record_rx.try_iter().last().unwrap_or_default();
     let map = std::fs::File::create(run_dir.join("map.png"))?;
@@ -140,6 +163,7 @@ pub fn run_in_process(
         pid,
         exit: None,
         peak_rss_bytes: lander::supervisor::peak_rss_bytes(pid).unwrap_or(0),
+        restarts: 0,
     }];
     let interrupted = shutdown.load(std::sync::atomic::Ordering::Relaxed);
     let report = Report::new(

@@ -161,6 +161,8 @@ pub fn run_lander(
     let mut control = Control::open(common.transport, &session, &names)?;
     let mut stopping: Option<Instant> = None;
     let mut world_gone_at: Option<Instant> = None;
+    let restart_policy = config.fleet.on_rover_death == protocol::config::OnRoverDeath::Restart;
+    let mut restarts_due = std::collections::BTreeSet::<u8>::new();
     loop {
         if shutdown.load(Ordering::Relaxed) && stopping.is_none() {
             tracing::info!("asked to stop: telling the world");
@@ -175,8 +177,12 @@ pub fn run_lander(
             if c.role == "world" {
                 world_gone_at.get_or_insert_with(Instant::now);
             } else if let Some(p) = c.participant {
+                // Under the restart policy a death the lander itself caused is the
+                // world's already; a late `Gone` could hit the rover's next process.
+                let known = restart_policy && c.killed_as.is_some();
                 if stopping.is_none()
                     && world_gone_at.is_none()
+                    && !known
                     && !matches!(c.exit, Some(crate::report::ExitEntry::Code(0)))
                 {
                     let cause = c.killed_as.unwrap_or(DeathCause::Killed);
@@ -187,6 +193,10 @@ pub fn run_lander(
         }
         while let Ok(order) = order_rx.try_recv() {
             let (p, signal, cause) = match order {
+                SupervisorOrder::Restart(p) => {
+                    restarts_due.insert(p);
+                    continue;
+                }
                 SupervisorOrder::Kill(p) => (p, Signal::SIGKILL, Some(DeathCause::Killed)),
                 SupervisorOrder::Stop(p) => (p, Signal::SIGSTOP, None),
                 SupervisorOrder::Hung(p) => (p, Signal::SIGKILL, Some(DeathCause::Hung)),
@@ -196,6 +206,9 @@ pub fn run_lander(
                 c.killed_as = cause.or(c.killed_as);
                 c.signal(signal);
             }
+        }
+        if stopping.is_none() && world_gone_at.is_none() {
+            restart_rovers(&mut restarts_due, &mut children, &logs, run_dir, &names)?;
         }
         while let Ok(name) = gone_rx.try_recv() {
             tracing::warn!(process = %name, "liveliness token gone");
@@ -232,6 +245,7 @@ pub fn run_lander(
         pid: std::process::id() as i32,
         exit: None,
         peak_rss_bytes: crate::supervisor::peak_rss_bytes(std::process::id() as i32).unwrap_or(0),
+        restarts: 0,
     }];
     processes.extend(children.iter().map(Supervised::entry));
     let interrupted = shutdown.load(Ordering::Relaxed);
@@ -338,6 +352,44 @@ pub fn spawn_fleet(
         children.push(Supervised::spawn(&rover_bin, &args, &p.name, p.role.as_str(), Some(i as u8), logs, false)?);
     }
     Ok(world_locators)
+}
+
+/// Starts a new process for every rover the world takes back whose old
+/// process has ended (one still running is killed first), with `--resume`.
+fn restart_rovers(
+    due: &mut std::collections::BTreeSet<u8>,
+    children: &mut [Supervised],
+    logs: &Path,
+    run_dir: &Path,
+    names: &MissionNames,
+) -> anyhow::Result<()> {
+    let mut started = false;
+    for &p in due.iter() {
+        if let Some(c) = children.iter_mut().find(|c| c.participant == Some(p) && c.alive()) {
+            c.killed_as = c.killed_as.or(Some(DeathCause::Killed));
+            c.signal(Signal::SIGKILL);
+        }
+    }
+    let mut left = std::collections::BTreeSet::new();
+    for &p in due.iter() {
+        let Some(c) = children.iter_mut().find(|c| c.participant == Some(p)) else { continue };
+        if c.alive() {
+            left.insert(p);
+            continue;
+        }
+        if !started {
+            // What the dead process left in shared memory goes first.
+            iceoryx::cleanup_dead_nodes();
+        }
+        c.respawn(logs, "--resume").with_context(|| format!("cannot restart {}", c.name))?;
+        tracing::warn!(process = %c.name, pid = c.pid(), restarts = c.restarts, "rover process restarted");
+        started = true;
+    }
+    *due = left;
+    if started {
+        write_pids(run_dir, names, children)?;
+    }
+    Ok(())
 }
 
 fn write_pids(run_dir: &Path, names: &MissionNames, children: &[Supervised]) -> std::io::Result<()> {

@@ -31,6 +31,9 @@ pub struct ProcessEntry {
     /// `null` while alive.
     pub exit: Option<ExitEntry>,
     pub peak_rss_bytes: u64,
+    /// Times the lander started this process anew (`fleet.on_rover_death = "restart"`).
+    #[serde(default)]
+    pub restarts: u32,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -34,6 +34,8 @@ pub enum SupervisorOrder {
     Stop(u8),
     /// The world declared it hung: SIGKILL it as `hung`.
     Hung(u8),
+    /// The world takes it back (restart policy): start a new process for it.
+    Restart(u8),
 }
 
 /// The durable facts of the mission as the lander heard them.
@@ -267,9 +269,18 @@ impl Participant for Station {
         self.events.clear();
         self.retire.clear();
         for n in &tick.notices {
-            let Notice::Hung { participant } = *n;
-            self.dead.insert(participant);
-            self.order(SupervisorOrder::Hung(participant));
+            match *n {
+                Notice::Hung { participant } => {
+                    self.dead.insert(participant);
+                    self.order(SupervisorOrder::Hung(participant));
+                }
+                Notice::Restart { participant, .. } => self.order(SupervisorOrder::Restart(participant)),
+                Notice::Resumed { participant, .. } => {
+                    // Back from its checkpoint: a rover like the others again.
+                    self.dead.remove(&participant);
+                    self.last_heard.remove(&participant);
+                }
+            }
         }
         self.inject_faults(tick.tick);
         if let Some(brief) = &tick.brief {

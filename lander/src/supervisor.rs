@@ -1,7 +1,7 @@
 //! Child processes of the lander (and of `bismarc run`): spawning, reaping
 //! without blocking, exit status, peak memory, and stopping them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -22,6 +22,10 @@ pub struct Supervised {
     pub peak_rss_bytes: u64,
     /// Why the lander killed it, if it did.
     pub killed_as: Option<protocol::event::DeathCause>,
+    program: PathBuf,
+    args: Vec<String>,
+    /// Times it was started anew.
+    pub restarts: u32,
 }
 
 impl Supervised {
@@ -36,13 +40,7 @@ impl Supervised {
         pipe_stdout: bool,
     ) -> std::io::Result<Self> {
         let stderr = std::fs::File::create(logs.join(format!("{name}.stderr")))?;
-        let child = Command::new(program)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(if pipe_stdout { Stdio::piped() } else { Stdio::null() })
-            .stderr(stderr)
-            .spawn()
-            .map_err(|e| std::io::Error::new(e.kind(), format!("cannot start {}: {e}", program.display())))?;
+        let child = start(program, args, stderr, pipe_stdout)?;
         Ok(Self {
             name: name.to_owned(),
             role: role.to_owned(),
@@ -51,7 +49,25 @@ impl Supervised {
             exit: None,
             peak_rss_bytes: 0,
             killed_as: None,
+            program: program.to_owned(),
+            args: args.to_vec(),
+            restarts: 0,
         })
+    }
+
+    /// Starts an ended child again with `extra` flags added once; its
+    /// stderr goes on in the same log.
+    pub fn respawn(&mut self, logs: &Path, extra: &str) -> std::io::Result<()> {
+        if !self.args.iter().any(|a| a == extra) {
+            self.args.push(extra.to_owned());
+        }
+        let stderr =
+            std::fs::OpenOptions::new().create(true).append(true).open(logs.join(format!("{}.stderr", self.name)))?;
+        self.child = start(&self.program, &self.args, stderr, false)?;
+        self.exit = None;
+        self.killed_as = None;
+        self.restarts += 1;
+        Ok(())
     }
 
     pub fn pid(&self) -> i32 {
@@ -93,8 +109,19 @@ impl Supervised {
             pid: self.pid(),
             exit: self.exit,
             peak_rss_bytes: self.peak_rss_bytes,
+            restarts: self.restarts,
         }
     }
+}
+
+fn start(program: &Path, args: &[String], stderr: std::fs::File, pipe_stdout: bool) -> std::io::Result<Child> {
+    Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(if pipe_stdout { Stdio::piped() } else { Stdio::null() })
+        .stderr(stderr)
+        .spawn()
+        .map_err(|e| std::io::Error::new(e.kind(), format!("cannot start {}: {e}", program.display())))
 }
 
 /// Peak resident memory of a live process (VmHWM), from /proc.

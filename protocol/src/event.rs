@@ -124,6 +124,13 @@ pub enum EventKind {
         rover: String,
         cause: DeathCause,
     },
+    /// A rover's process, dead since `died_tick`, is back from the checkpoint
+    /// it took at `checkpoint_tick` (none: it had none and stays idle).
+    Restarted {
+        rover: String,
+        died_tick: u64,
+        checkpoint_tick: Option<u64>,
+    },
     RadioRejected {
         sender: String,
         reason: String,

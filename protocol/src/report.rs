@@ -20,6 +20,9 @@ pub struct RoverFate {
     pub cause: Option<DeathCause>,
     pub died_at_s: Option<f64>,
     pub distance_m: f64,
+    /// Times its process was restarted (`fleet.on_rover_death = "restart"`).
+    #[serde(default)]
+    pub restarts: u32,
 }
 
 /// The world's account of a mission.

@@ -145,11 +145,20 @@ pub struct Images<'a> {
     pub goal: &'a [u8],
 }
 
-/// A note from the world to the lander's station about the lockstep itself.
+/// A note from the world about the lockstep itself: to the lander's station,
+/// and `Resumed` also to the participant that comes back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Notice {
     /// Participant `participant` sent no command in time and is out of the lockstep.
     Hung { participant: u8 },
+    /// Under `fleet.on_rover_death = "restart"`: participant `participant`,
+    /// gone since `died_at`, is taken back into the lockstep at `rejoin_at`;
+    /// start a process for it.
+    Restart { participant: u8, died_at: u64, rejoin_at: u64 },
+    /// Participant `participant`, gone since `died_at`, is back in the
+    /// lockstep from this tick: it carries on from its last checkpoint taken
+    /// before `died_at`.
+    Resumed { participant: u8, died_at: u64 },
 }
 
 /// The circle a cache is known to lie in.

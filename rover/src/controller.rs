@@ -18,10 +18,13 @@ use crate::impatience::{Impatience, ImpatienceParams, Inputs};
 use crate::map::{Action as MapAction, LandmarkMap, ObstacleReading};
 use crate::model::Model;
 
+mod checkpoint;
+pub use checkpoint::ControllerState;
+
 const ARRIVE_M: f32 = 1.0;
 const HOME_M: f32 = 2.0;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 enum Task {
     /// Scout: searching the hint circle of `hint`, at waypoint `next` of `route`.
     Search {

@@ -61,6 +61,17 @@ impl Impatience {
         self.motivation
     }
 
+    /// The state a checkpoint keeps: motivation and the last progress heard (sim s).
+    pub fn state(&self) -> (f64, f64) {
+        (self.motivation, self.last_progress_s)
+    }
+
+    /// Continues from a checkpoint's [`Impatience::state`].
+    pub fn restore(&mut self, (motivation, last_progress_s): (f64, f64)) {
+        self.motivation = motivation;
+        self.last_progress_s = last_progress_s;
+    }
+
     /// Advances by `dt_s`; returns true when the takeover activates.
     pub fn step(&mut self, now_s: f64, dt_s: f64, inputs: Inputs) -> bool {
         let p = &self.params;

@@ -4,6 +4,7 @@
 
 pub mod behaviors;
 pub mod brain;
+pub mod checkpoint;
 pub mod controller;
 pub mod drive;
 pub mod fsofm;

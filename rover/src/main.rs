@@ -7,11 +7,13 @@ use anyhow::Context;
 use clap::Parser;
 use zenoh::Wait;
 
+use protocol::config::OnRoverDeath;
 use protocol::lockstep::{run_participant, Exit, Participant};
 use protocol::names::Role;
 use protocol::process::{shutdown_flag, CommonArgs, TransportArg};
 use protocol::transport::iceoryx::IceoryxTransport;
 use protocol::transport::zenoh::{self as zt, ZenohTransport};
+use rover::checkpoint::{BrainSpec, CheckpointStore, Resumable};
 use rover::{Controller, Noop};
 
 /// A rover: runs its brain in the lockstep and talks to the others over the radio.
@@ -31,6 +33,10 @@ struct Args {
     /// Mission seed: the brain's own draws (explore legs) follow it.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// A restart of a rover whose process died: it carries on from its last
+    /// checkpoint (`<run-dir>/checkpoints/`) when the world takes it back.
+    #[arg(long)]
+    resume: bool,
     /// Bench: answer every tick with an empty command.
     #[arg(long, hide = true)]
     noop: bool,
@@ -54,7 +60,25 @@ fn main() -> ExitCode {
     };
     let span = tracing::info_span!("rover", mission = %args.common.mission_id, rover = %args.name, role = %args.role);
     let _enter = span.enter();
-    let brain = Controller::with_brain(args.index, role_of(&args.role), model, &config.brain, args.seed);
+    let restart = config.fleet.on_rover_death == OnRoverDeath::Restart;
+    if args.resume && !restart {
+        eprintln!("bismarc-rover: --resume needs `fleet.on_rover_death = \"restart\"` in the mission's config");
+        return ExitCode::from(2);
+    }
+    if args.resume {
+        tracing::warn!("restarted: waiting for the world to take this rover back");
+    }
+    let controller = Controller::with_brain(args.index, role_of(&args.role), model.clone(), &config.brain, args.seed);
+    let brain: Box<dyn Participant> = if args.noop {
+        Box::new(Noop { index: args.index })
+    } else if restart {
+        let store = CheckpointStore::new(CheckpointStore::dir_in(&args.common.run_dir), &args.name);
+        let spec = BrainSpec { model, brain: config.brain.clone(), seed: args.seed };
+        let period = config.fleet.checkpoint_period_ticks();
+        Box::new(Resumable::new(controller, args.index, spec, store, period, &args.name))
+    } else {
+        Box::new(controller)
+    };
     match run(&args, brain) {
         Ok(exit) => {
             tracing::info!(?exit, "left the lockstep");
@@ -76,13 +100,11 @@ fn role_of(role: &str) -> Role {
     }
 }
 
-fn run(args: &Args, controller: Controller) -> anyhow::Result<Exit> {
+fn run(args: &Args, mut brain: Box<dyn Participant>) -> anyhow::Result<Exit> {
     let shutdown = shutdown_flag()?;
     let names = args.common.names();
     let session = zt::open_session(&[], &args.common.zenoh_connect).context("cannot open the rover's zenoh session")?;
     let _token = session.liveliness().declare_token(names.alive_key(&args.name)).wait().ok();
-    let mut brain: Box<dyn Participant> =
-        if args.noop { Box::new(Noop { index: args.index }) } else { Box::new(controller) };
     let brain = brain.as_mut();
     Ok(match args.common.transport {
         TransportArg::Iceoryx2 => {

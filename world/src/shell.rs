@@ -183,10 +183,11 @@ fn exchange(
         if stop {
             break;
         }
-        // Tick 0 may have been sent before a subscriber was fully connected: repeat it.
-        if t == 0 && last_resend.elapsed() > Duration::from_millis(200) {
+        // Tick 0 may have been sent before a subscriber was fully connected,
+        // and a restarted rover's new process may still be starting: repeat it.
+        if last_resend.elapsed() > Duration::from_millis(200) {
             for p in 0..n as u8 {
-                if awaiting[usize::from(p)] {
+                if awaiting[usize::from(p)] && (t == 0 || world.rejoining(p)) {
                     send_tick(&mut outboxes[usize::from(p)], world, p)?;
                     outboxes[usize::from(p)].wake()?;
                 }
@@ -195,7 +196,9 @@ fn exchange(
         }
         if wait_start.elapsed() > options.hang_timeout {
             for (p, waiting) in awaiting.iter_mut().enumerate() {
-                if *waiting {
+                // A process starting anew has the start-up limit.
+                let starting = world.rejoining(p as u8) && wait_start.elapsed() < options.startup_timeout;
+                if *waiting && !starting {
                     tracing::error!(tick = t, participant = %world.participants()[p].name, "no command within the hang limit");
                     world.mark_gone(p as u8, DeathCause::Hung);
                     *waiting = false;

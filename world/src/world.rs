@@ -113,7 +113,14 @@ pub struct World {
     /// This tick's events, stamped; `seqs[i]` per participant, the world last.
     events: Vec<MissionEvent>,
     seqs: Vec<u32>,
+    /// Notices raised this tick, for the next one.
     notices: Vec<Notice>,
+    /// Notices the participants are handed this tick.
+    notices_out: Vec<Notice>,
+    /// Under the restart policy: participants whose process is to come back,
+    /// with their death tick and the tick they rejoin at; and restarts so far.
+    rejoin: Vec<Option<(u64, u64)>>,
+    restarts: Vec<u32>,
     bench_payload: Vec<u8>,
     /// Faults the world carries out, with the participant they hit.
     faults: Vec<(u8, protocol::fault::Fault)>,
@@ -124,6 +131,7 @@ mod arm;
 mod faults;
 mod night;
 mod report;
+mod restart;
 mod views;
 
 impl World {
@@ -222,6 +230,9 @@ impl World {
             events: Vec::new(),
             seqs: vec![0; n + 1],
             notices: Vec::new(),
+            notices_out: Vec::new(),
+            rejoin: vec![None; n],
+            restarts: vec![0; n],
             faults: Vec::new(),
             ended: None,
         };
@@ -319,7 +330,7 @@ impl World {
             images,
             radio_in: self.ether.frames_for(p).collect(),
             link: self.ether.status(p),
-            notices: if is_station { self.notices.clone() } else { Vec::new() },
+            notices: if is_station { self.notices_out.clone() } else { self.notices_for(p) },
         }
     }
 
@@ -397,15 +408,14 @@ impl World {
     pub fn mark_gone(&mut self, p: u8, cause: DeathCause) {
         let i = usize::from(p);
         if self.gone[i].is_some() {
+            self.body_died_awaiting_restart(p, cause);
             return;
         }
         self.gone[i] = Some((self.tick, cause));
         self.staged[i] = Staged::default();
-        if let Some(body) = &mut self.bodies[i] {
-            body.death = Some((self.tick, cause));
-            if let Some(c) = body.carrying.take() {
-                self.zone.caches[usize::from(c)].state = CacheState::Lying;
-            }
+        // A body whose process comes back stands still where it was, holding what it holds.
+        if !self.schedule_restart(p, cause) {
+            self.kill_body(i, cause);
         }
         if cause == DeathCause::Hung {
             self.notices.push(Notice::Hung { participant: p });
@@ -476,7 +486,6 @@ impl World {
         if self.ended.is_none() {
             self.check_end();
         }
-        self.notices.clear();
         self.render_requested();
         self.flood();
         self.ether.place_all(self.bodies.iter().map(|b| b.as_ref().map(|b| (b.x_m, b.y_m))));
@@ -494,6 +503,7 @@ impl World {
             s.radio_used = 0;
         }
         self.tick += 1;
+        self.deliver_notices();
         self.ether.begin_tick(self.tick);
         self.sun_now = self.sun.at(tick_to_seconds(self.tick));
         let daylight = self.sun_now.elevation_rad > 0.0;
@@ -518,7 +528,8 @@ impl World {
         let rovers = self.participants.iter().enumerate().filter(|(_, p)| p.role != Role::Lander);
         let (mut alive, mut done) = (0, 0);
         for (i, _) in rovers {
-            if self.gone[i].is_none() {
+            // A rover awaiting its restart counts as alive and not done.
+            if self.gone[i].is_none() || self.rejoin[i].is_some() {
                 alive += 1;
                 done += usize::from(self.staged[i].done);
             }

@@ -140,6 +140,7 @@ fn run_args(a: &CampaignArgs) -> crate::cli::RunArgs {
         wait_subscribers: 0,
         model: None,
         kills: Vec::new(),
+        on_rover_death: None,
     }
 }
 

@@ -134,8 +134,10 @@ impl Setup {
         };
         let mut tap = EventTap::new(copy);
         let (station, record_rx) = crate::twin::recording_station(&participants, &m.faults);
+        // Under the restart policy the rovers checkpoint into the mission's folder.
+        let checkpoints = self.mission_dir(m.index);
         let rovers_cpu = Arc::new(Mutex::new(0.0));
-        let brains = crate::twin::mission_brains(&participants, Some(station), config, m.seed)?
+        let brains = crate::twin::mission_brains(&participants, Some(station), config, m.seed, &checkpoints)?
             .into_iter()
             .map(|(i, name, inner)| {
                 let meter: Box<dyn Participant + Send> = Box::new(CpuMeter { inner, total: Arc::clone(&rovers_cpu) });
@@ -157,8 +159,14 @@ impl Setup {
             })
             .collect();
         let pid = std::process::id() as i32;
-        let processes =
-            vec![ProcessEntry { role: "bismarc".into(), name: "bismarc".into(), pid, exit: None, peak_rss_bytes: 0 }];
+        let processes = vec![ProcessEntry {
+            role: "bismarc".into(),
+            name: "bismarc".into(),
+            pid,
+            exit: None,
+            peak_rss_bytes: 0,
+            restarts: 0,
+        }];
         let interrupted = shutdown.load(Ordering::Relaxed);
         let wall_s = started.elapsed().as_secs_f64();
         let summary = world.summary(stats.lockstep_wall.as_secs_f64());

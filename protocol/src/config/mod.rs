@@ -10,9 +10,11 @@ use crate::clock::SimDuration;
 use crate::names::{rover_name, Role};
 
 mod brain;
+mod fleet;
 mod radio;
 
 pub use brain::BrainSection;
+pub use fleet::{FleetSection, OnRoverDeath};
 pub use radio::RadioSection;
 
 /// The whole configuration of one mission.
@@ -47,13 +49,6 @@ pub struct MissionSection {
     /// world steps the night without the participants (same outcome, fewer
     /// lockstep round trips). Off: every night tick goes round the lockstep.
     pub clock_jump: bool,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FleetSection {
-    pub scouts: u32,
-    pub retrievals: u32,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -173,12 +168,6 @@ impl Default for MissionSection {
             max_sim_time: "7sol".to_owned(),
             clock_jump: true,
         }
-    }
-}
-
-impl Default for FleetSection {
-    fn default() -> Self {
-        Self { scouts: 1, retrievals: 2 }
     }
 }
 
@@ -448,6 +437,7 @@ impl MissionConfig {
         if !(self.supervision.hang_timeout_s > 0.0) {
             return Err(bad("supervision.hang_timeout_s", "must be > 0".into()));
         }
+        self.fleet.validate().map_err(|(field, message)| bad(field, message))?;
         Ok(())
     }
 

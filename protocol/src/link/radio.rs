@@ -19,6 +19,9 @@ use super::{AckParams, Reassembler, Transmitter};
 
 /// Reliable ids remembered per sender, to drop the copies of a resend.
 const SEEN_PER_SENDER: usize = 64;
+/// Ids a resumed radio skips: more than a dead one could have sent between
+/// its checkpoint and its death (reliable messages are a handful a minute).
+const RESUME_ID_GAP: u16 = 4096;
 
 /// What a radio's acknowledgement machinery did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -89,6 +92,21 @@ impl Radio {
         if let Some(brief) = &tick.brief {
             self.params = brief.ack;
         }
+    }
+
+    /// What a restarted radio must not reuse: the next reliable id and the
+    /// next fragmented message's id (see [`Radio::resume`]).
+    pub fn ids(&self) -> (u16, u16) {
+        (self.next_id, self.tx.next_message())
+    }
+
+    /// A radio that replaces a dead one of the same participant: its
+    /// acknowledgement timing, and ids past those the dead one may have used
+    /// after `ids` were taken (so that nobody drops its messages as copies).
+    pub fn resume(&mut self, ack: AckParams, ids: (u16, u16)) {
+        self.params = ack;
+        self.next_id = ids.0.wrapping_add(RESUME_ID_GAP);
+        self.tx.skip_messages(ids.1.wrapping_add(RESUME_ID_GAP));
     }
 
     /// Frames rejected so far (bad CRC, malformed, wrong version).

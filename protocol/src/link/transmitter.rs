@@ -20,6 +20,16 @@ pub struct Transmitter {
 }
 
 impl Transmitter {
+    /// The id the next fragmented message gets.
+    pub fn next_message(&self) -> u16 {
+        self.next_message
+    }
+
+    /// Continues fragment ids from `next` (a restarted radio).
+    pub fn skip_messages(&mut self, next: u16) {
+        self.next_message = next;
+    }
+
     /// Starts a new tick's batch.
     pub fn clear(&mut self) {
         self.used = 0;

@@ -14,6 +14,7 @@
 mod payload;
 mod relocalize;
 mod segment;
+mod snapshot;
 #[cfg(test)]
 mod tests;
 
@@ -28,6 +29,7 @@ pub use payload::{
 };
 pub use relocalize::{PoseCorrection, RelocalizeConfig};
 pub use segment::{segment_len, LINK_BYTES, RECORD_TAG_BYTES, SEGMENT_FORMAT, SEGMENT_HEADER_BYTES};
+pub use snapshot::MapSnapshot;
 
 /// Link resolution: one decimetre. Absolute positions are quantized first and
 /// links are differences of quantized positions, so rounding never accumulates

@@ -15,6 +15,7 @@ impl World {
             || self.ended.is_some()
             || self.options.bench_ticks.is_some()
             || !self.notices.is_empty()
+            || !self.notices_out.is_empty()
             || !self.ether.quiet()
         {
             return false;

@@ -14,14 +14,16 @@ impl World {
             .participants
             .iter()
             .zip(&self.bodies)
-            .filter_map(|(p, b)| b.as_ref().map(|b| (p, b)))
-            .map(|(p, b)| RoverFate {
+            .zip(&self.restarts)
+            .filter_map(|((p, b), r)| b.as_ref().map(|b| (p, b, *r)))
+            .map(|(p, b, restarts)| RoverFate {
                 name: p.name.clone(),
                 role: p.role,
                 fate: if b.alive() { "alive" } else { "dead" }.to_owned(),
                 cause: b.death.map(|(_, c)| c),
                 died_at_s: b.death.map(|(t, _)| tick_to_seconds(t)),
                 distance_m: b.distance_m,
+                restarts,
             })
             .collect();
         WorldSummary {
