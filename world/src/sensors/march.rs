@@ -52,6 +52,7 @@ pub(super) struct Columns {
     shades: Vec<f32>,
     previous_rows: Vec<f32>,
     previous_shades: Vec<f32>,
+    ramp: Ramp,
 }
 
 impl Columns {
@@ -66,6 +67,7 @@ impl Columns {
             shades: vec![0.0; width],
             previous_rows: vec![0.0; width],
             previous_shades: vec![0.0; width],
+            ramp: Ramp::new(width),
         }
     }
 
@@ -129,24 +131,38 @@ impl Columns {
         self.next_hit_m[u] = if next < self.end_hit[u] { hits[next].depth_m } else { f32::INFINITY };
     }
 
-    /// Draws the ground this ring (`rows`, `shades`) adds to every column, [`BLOCK`] columns at a
-    /// time (the last few, if the width is not a multiple, one by one).
+    /// Draws the ground this ring (`rows`, `shades`) adds to every column: first each column's
+    /// first row and shade line, in one pass over all columns, then the rows [`BLOCK`] columns at
+    /// a time (the last few, if the width is not a multiple, one by one).
     fn ground(&mut self, image: &mut Image<'_>) {
-        let full = self.ybuf.len() / BLOCK * BLOCK;
-        for u0 in (0..full).step_by(BLOCK) {
-            let at = |v: &[f32]| -> [f32; BLOCK] { v[u0..u0 + BLOCK].try_into().expect("a block") };
-            let (rows, shades, near_rows, near_shades) =
-                (at(&self.rows), at(&self.shades), at(&self.previous_rows), at(&self.previous_shades));
-            let ybuf: &mut [f32; BLOCK] = (&mut self.ybuf[u0..u0 + BLOCK]).try_into().expect("a block");
-            let ring = Block { rows: &rows, shades: &shades };
-            ground_block(ring, Block { rows: &near_rows, shades: &near_shades }, ybuf, image, u0);
+        let n = self.ybuf.len();
+        let ramp = &mut self.ramp;
+        let (rows, shades) = (&self.rows[..n], &self.shades[..n]);
+        let (near_rows, near_shades) = (&self.previous_rows[..n], &self.previous_shades[..n]);
+        let (top, first, per_row) = (&mut ramp.top[..n], &mut ramp.first[..n], &mut ramp.per_row[..n]);
+        let (lo, hi) = (&mut ramp.lo[..n], &mut ramp.hi[..n]);
+        for u in 0..n {
+            let (row, shade, near_row, near_shade) = (rows[u], shades[u], near_rows[u], near_shades[u]);
+            let span = near_row - row;
+            let per = if span > 0.0 { (near_shade - shade) / span } else { 0.0 };
+            top[u] = first_row_f(row);
+            per_row[u] = per;
+            // Shade at row r (its centre r + ½) is first + per·r.
+            first[u] = shade + per * (0.5 - row);
+            lo[u] = min(shade, near_shade);
+            hi[u] = max(shade, near_shade);
         }
-        for u in full..self.ybuf.len() {
-            let one = |v: &[f32]| [v[u]];
-            let ring = Block { rows: &one(&self.rows), shades: &one(&self.shades) };
-            let near = Block { rows: &one(&self.previous_rows), shades: &one(&self.previous_shades) };
-            let ybuf: &mut [f32; 1] = (&mut self.ybuf[u..=u]).try_into().expect("one column");
-            ground_block(ring, near, ybuf, image, u);
+        let ramp = &self.ramp;
+        let full = n / BLOCK * BLOCK;
+        for u0 in (0..full).step_by(BLOCK) {
+            let ybuf: &[f32; BLOCK] = self.ybuf[u0..u0 + BLOCK].try_into().expect("a block");
+            ground_rows(&ramp.block(u0), ybuf, image, u0);
+        }
+        for u in full..n {
+            ground_rows::<1>(&ramp.block(u), &[self.ybuf[u]], image, u);
+        }
+        for (y, &t) in self.ybuf.iter_mut().zip(&ramp.top) {
+            *y = max(0.0, min(*y, t));
         }
     }
 
@@ -250,57 +266,70 @@ pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hi
     }
 }
 
-/// One ring's (or the previous ring's) samples over a block of `N` columns.
-#[derive(Clone, Copy)]
-struct Block<'a, const N: usize> {
-    rows: &'a [f32; N],
-    shades: &'a [f32; N],
+/// Per column, for the ring being drawn: its first row, and its shade line (shade at row r is
+/// `first + per_row·r`, held within `lo..hi`).
+#[derive(Debug, Default)]
+struct Ramp {
+    top: Vec<f32>,
+    first: Vec<f32>,
+    per_row: Vec<f32>,
+    lo: Vec<f32>,
+    hi: Vec<f32>,
+}
+
+/// A [`Ramp`]'s values for `N` neighbouring columns.
+struct RampBlock<'a, const N: usize> {
+    top: &'a [f32; N],
+    first: &'a [f32; N],
+    per_row: &'a [f32; N],
+    lo: &'a [f32; N],
+    hi: &'a [f32; N],
+}
+
+impl Ramp {
+    fn new(width: usize) -> Self {
+        let v = || vec![0.0; width];
+        Self { top: v(), first: v(), per_row: v(), lo: v(), hi: v() }
+    }
+
+    fn block<const N: usize>(&self, u0: usize) -> RampBlock<'_, N> {
+        fn at<const N: usize>(v: &[f32], u0: usize) -> &[f32; N] {
+            v[u0..u0 + N].try_into().expect("a block")
+        }
+        RampBlock {
+            top: at(&self.top, u0),
+            first: at(&self.first, u0),
+            per_row: at(&self.per_row, u0),
+            lo: at(&self.lo, u0),
+            hi: at(&self.hi, u0),
+        }
+    }
 }
 
 /// Draws the ground a ring adds to the columns `u0..u0 + N` (`N` a constant, so every loop is
-/// straight vector code): in each column the rows from the ring's row to the y-buffer, shaded
-/// along the straight line to the previous ring's sample (as [`Image::fill_ground`]); lowers
-/// the y-buffers to the ring.
+/// straight vector code): in each column the rows from the ring's first row to the y-buffer,
+/// each row of the block a few masked vector operations.
 #[allow(clippy::needless_bitwise_bool, reason = "the row mask is a vector and, not a branch per column")]
-fn ground_block<const N: usize>(
-    ring: Block<'_, N>,
-    near: Block<'_, N>,
-    ybuf: &mut [f32; N],
-    image: &mut Image<'_>,
-    u0: usize,
-) {
-    let (mut top, mut first, mut per_row) = ([0f32; N], [0f32; N], [0f32; N]);
-    let (mut lo, mut hi, mut from, mut to) = ([0f32; N], [0f32; N], [0f32; N], [0f32; N]);
+fn ground_rows<const N: usize>(ramp: &RampBlock<'_, N>, ybuf: &[f32; N], image: &mut Image<'_>, u0: usize) {
+    let (mut from, mut to) = ([0f32; N], [0f32; N]);
     for i in 0..N {
-        let (row, shade, near_row, near_shade) = (ring.rows[i], ring.shades[i], near.rows[i], near.shades[i]);
-        let t = first_row_f(row);
-        let span = near_row - row;
-        let per = if span > 0.0 { (near_shade - shade) / span } else { 0.0 };
-        top[i] = t;
-        per_row[i] = per;
-        // Shade at row r (its centre r + ½) is first + per·r.
-        first[i] = shade + per * (0.5 - row);
-        lo[i] = min(shade, near_shade);
-        hi[i] = max(shade, near_shade);
-        let fills = t < ybuf[i];
-        from[i] = if fills { t } else { f32::INFINITY };
+        let fills = ramp.top[i] < ybuf[i];
+        from[i] = if fills { ramp.top[i] } else { f32::INFINITY };
         to[i] = if fills { ybuf[i] } else { f32::NEG_INFINITY };
     }
     let (r0, r1) = (max(0.0, min_by_lanes(&from)), max_by_lanes(&to));
-    if r1 > r0 {
-        for r in r0 as usize..r1 as usize {
-            let rf = r as f32;
-            let dst: &mut [u8; N] = (&mut image.pixels[r * image.width + u0..][..N]).try_into().expect("a block");
-            let mut out = *dst;
-            for i in 0..N {
-                let v = gray(min(max(lo[i], first[i] + per_row[i] * rf), hi[i]));
-                out[i] = if (rf >= top[i]) & (rf < ybuf[i]) { v } else { out[i] };
-            }
-            *dst = out;
-        }
+    if r1 <= r0 {
+        return;
     }
-    for i in 0..N {
-        ybuf[i] = max(0.0, min(ybuf[i], top[i]));
+    for r in r0 as usize..r1 as usize {
+        let rf = r as f32;
+        let dst: &mut [u8; N] = (&mut image.pixels[r * image.width + u0..][..N]).try_into().expect("a block");
+        let mut out = *dst;
+        for i in 0..N {
+            let v = gray(min(max(ramp.lo[i], ramp.first[i] + ramp.per_row[i] * rf), ramp.hi[i]));
+            out[i] = if (rf >= ramp.top[i]) & (rf < ybuf[i]) { v } else { out[i] };
+        }
+        *dst = out;
     }
 }
 
@@ -469,19 +498,21 @@ mod tests {
     }
 
     #[test]
-    fn a_block_of_ground_fills_each_column_from_its_ring_to_its_y_buffer_and_nothing_else() {
+    fn a_ring_fills_each_column_from_its_row_to_its_y_buffer_and_nothing_else() {
         // Three columns of a 10-row image: the ring at rows 4.2, 6.0 and 9.7 over y-buffers 8, 10, 3.
         let (width, height) = (3, 10);
         let mut pixels = vec![7u8; width * height];
-        let mut ybuf = [8.0, 10.0, 3.0];
-        let ring = Block { rows: &[4.2, 6.0, 9.7], shades: &[100.0; 3] };
-        let near = Block { rows: &[f32::INFINITY; 3], shades: &[0.0; 3] };
-        ground_block(ring, near, &mut ybuf, &mut Image { pixels: &mut pixels, width }, 0);
+        let mut columns = Columns::new(width);
+        columns.ybuf.copy_from_slice(&[8.0, 10.0, 3.0]);
+        columns.rows.copy_from_slice(&[4.2, 6.0, 9.7]);
+        columns.shades.fill(100.0);
+        columns.previous_rows.fill(f32::INFINITY);
+        columns.ground(&mut Image { pixels: &mut pixels, width });
         let column = |u: usize| (0..height).map(|r| pixels[r * width + u]).collect::<Vec<_>>();
         assert_eq!(column(0), [7, 7, 7, 7, 100, 100, 100, 100, 7, 7]);
         assert_eq!(column(1), [7, 7, 7, 7, 7, 7, 100, 100, 100, 100]);
         assert_eq!(column(2), [7; 10], "a ring below the y-buffer fills nothing");
-        assert_eq!(ybuf, [4.0, 6.0, 3.0]);
+        assert_eq!(columns.ybuf, [4.0, 6.0, 3.0]);
     }
 
     #[test]

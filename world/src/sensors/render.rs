@@ -57,8 +57,8 @@ const GROUND_DETAIL_M: f64 = 0.06;
 /// fast (if they do not already): the stereo disparity is a fraction of a
 /// pixel there (0.5 px at 6 m for the pair).
 const FAR_COLUMN_M: f64 = 0.1;
-/// Where a column is this wide, metres, rings sample every other column: the
-/// render grid's 1 m cells vary little over two columns.
+/// Where a column is this wide, metres, rings sample every other column (every
+/// fourth where twice as wide): the render grid's 1 m cells vary little over two.
 const FAR_STRIDE_COLUMN_M: f64 = 0.2;
 /// Ground and objects this far away are drawn at half their brightness.
 const HAZE_HALF_M: f32 = 40.0;
@@ -148,7 +148,9 @@ impl Renderer {
             let depth = depth_m.min(model.max_range_m);
             let per_column_m = depth / focal_px;
             let half_shift = 0.5 * model.baseline_m * focal_px / depth;
-            let stride = if per_column_m >= FAR_STRIDE_COLUMN_M {
+            let stride = if per_column_m >= 2.0 * FAR_STRIDE_COLUMN_M {
+                4
+            } else if per_column_m >= FAR_STRIDE_COLUMN_M {
                 2
             } else {
                 1 << ((GROUND_DETAIL_M / per_column_m) as usize).clamp(1, 8).ilog2()
