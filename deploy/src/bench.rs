@@ -50,6 +50,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    // The CPU-bound figures first, while this process has no transport threads of its own (the
+    // zenoh lockstep leaves a runtime behind that shares the cores with what is measured next).
+    progress("stereo rendering and the world's step on the default terrain");
+    let (stereo_render_us, goal_render_us) = render_costs()?;
+    let world_step_us = world_step_cost()?;
+    progress("perception step (wavelet + FSOFM recall) and memcpy bandwidth");
+    let perception = crate::train::perception_bench::measure(200)?;
     // The host's noise is larger than the effect measured: alternate the two
     // measurements the ratio compares, and take the median of each.
     let (mut fanouts, mut fanout_medians, mut multis) = (Vec::new(), Vec::new(), Vec::new());
@@ -67,11 +74,6 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let zenoh = lockstep_processes(args.ticks / 4, "zenoh", frame)?;
     iceoryx::cleanup_dead_nodes();
     iceoryx::release_domain_if_idle();
-    progress("stereo rendering and the world's step on the default terrain");
-    let (stereo_render_us, goal_render_us) = render_costs()?;
-    let world_step_us = world_step_cost()?;
-    progress("perception step (wavelet + FSOFM recall) and memcpy bandwidth");
-    let perception = crate::train::perception_bench::measure(200)?;
 
     let mut out = serde_json::json!({
         "stereo_render_us": round2(stereo_render_us),
