@@ -7,7 +7,8 @@
 //! - [`scene`]: the [`Scene`] trait the cameras look at (terrain + objects).
 //! - [`camera`]: the optics ([`CameraModel`]: stereo pair, goal camera).
 //! - [`Renderer`]: the heightfield column renderer (`render` samples the
-//!   ground, `march` draws columns, `objects` and `shapes` the objects).
+//!   ground, `march` draws the rings a block of columns at a time, `objects`
+//!   and `shapes` the objects).
 //! - [`imu`], [`odometry`], [`sun`], [`beacon`]: the other sensors.
 
 pub mod beacon;
