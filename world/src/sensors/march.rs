@@ -228,7 +228,6 @@ pub(super) fn march(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], im
 
 /// Draws the rings `ground.steps` (and the objects entered on the way), stopping early once no
 /// later ring can fill anything; the columns are left open for more (`finish`, `finish_objects`).
-#[allow(clippy::needless_bitwise_bool, reason = "no branch per column: the any-test vectorizes")]
 pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hit], image: &mut Image<'_>) {
     let width = columns.ybuf.len();
     for step in ground.steps {
@@ -242,8 +241,12 @@ pub(super) fn march_rings(ground: &Ground<'_>, columns: &mut Columns, hits: &[Hi
         if step.depth_m >= columns.next_object_m {
             for u0 in (0..width).step_by(BLOCK) {
                 let u1 = (u0 + BLOCK).min(width);
-                // Most blocks enter no object at a ring: one vector compare tells.
-                if !columns.next_hit_m[u0..u1].iter().fold(false, |any, &m| any | (step.depth_m >= m)) {
+                // Most blocks enter no object at a ring: their nearest next object tells.
+                let nearest = match columns.next_hit_m[u0..u1].try_into() {
+                    Ok(block) => halving::<BLOCK>(block, min),
+                    Err(_) => min_by_lanes(&columns.next_hit_m[u0..u1]),
+                };
+                if step.depth_m < nearest {
                     continue;
                 }
                 for u in u0..u1 {
@@ -317,7 +320,7 @@ fn ground_rows<const N: usize>(ramp: &RampBlock<'_, N>, ybuf: &[f32; N], image: 
         from[i] = if fills { ramp.top[i] } else { f32::INFINITY };
         to[i] = if fills { ybuf[i] } else { f32::NEG_INFINITY };
     }
-    let (r0, r1) = (max(0.0, min_by_lanes(&from)), max_by_lanes(&to));
+    let (r0, r1) = (max(0.0, halving(from, min)), halving(to, max));
     if r1 <= r0 {
         return;
     }
@@ -331,6 +334,19 @@ fn ground_rows<const N: usize>(ramp: &RampBlock<'_, N>, ybuf: &[f32; N], image: 
         }
         *dst = out;
     }
+}
+
+/// `op` (min or max) over `N` values (a power of two) by halving: each step is one vector
+/// operation on two halves, where a running fold would be `N` dependent scalar ones.
+fn halving<const N: usize>(mut values: [f32; N], op: fn(f32, f32) -> f32) -> f32 {
+    let mut n = N;
+    while n > 1 {
+        n /= 2;
+        for i in 0..n {
+            values[i] = op(values[i], values[i + n]);
+        }
+    }
+    values[0]
 }
 
 /// Ends every column: the objects beyond the last ring marched, the haze down to the horizon, the sky.
@@ -383,7 +399,7 @@ pub(super) fn copy_open(columns: &Columns, source: &[u8], image: &mut Image<'_>)
     let full = width / BLOCK * BLOCK;
     for u0 in (0..full).step_by(BLOCK) {
         let ybuf: &[f32; BLOCK] = columns.ybuf[u0..u0 + BLOCK].try_into().expect("a block");
-        for r in first..max_by_lanes(ybuf) as usize {
+        for r in first..halving(*ybuf, max) as usize {
             let (rf, at) = (r as f32, r * width + u0);
             let src: &[u8; BLOCK] = source[at..at + BLOCK].try_into().expect("a block");
             let dst: &mut [u8; BLOCK] = (&mut image.pixels[at..at + BLOCK]).try_into().expect("a block");
