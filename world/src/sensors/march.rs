@@ -203,8 +203,18 @@ impl Image<'_> {
     /// Draws an object in column u from its top down to `ybuf`; returns its first row.
     fn draw_object(&mut self, u: usize, hit: &Hit, ybuf: i32) -> i32 {
         let top = first_row(hit.top_row).max(0);
+        // [`Hit::shade_at`] without its branch and division a pixel: the top face's shade above
+        // the face row, then the side's line from its face row to its base row, held below.
+        let span = hit.base_row - hit.face_row;
+        let per_row = if span > 0.0 { 1.0 / span } else { 0.0 };
+        let (side, rise) = (hit.side_shade, hit.base_shade - hit.side_shade);
+        let mut at = top.max(0) as usize * self.width + u;
         for r in top..ybuf {
-            self.pixels[r as usize * self.width + u] = hit.shade_at(r as f32 + 0.5) as u8;
+            let centre = r as f32 + 0.5;
+            let w = if span > 0.0 { min((centre - hit.face_row) * per_row, 1.0) } else { 1.0 };
+            let shade = if centre < hit.face_row { hit.top_shade } else { side + rise * w };
+            self.pixels[at] = shade as u8;
+            at += self.width;
         }
         top
     }

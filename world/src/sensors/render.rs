@@ -53,9 +53,9 @@ const RING_SPACING_PX: f64 = 7.0;
 /// The ground's shading varies over the 1 m render grid (its texture bands are tens of
 /// centimetres wide), so 6 cm loses nothing a 2 cm spacing showed.
 const GROUND_DETAIL_M: f64 = 0.06;
-/// Where a column is this wide on the ground, metres, the rings grow twice as
-/// fast (if they do not already): the stereo disparity is a fraction of a
-/// pixel there (0.5 px at 6 m for the pair).
+/// Where a column is this wide on the ground, metres, the rings grow three times
+/// as fast: the stereo disparity is a fraction of a pixel there (0.5 px at 6 m
+/// for the pair), and flat ground moves a fraction of a row from ring to ring.
 const FAR_COLUMN_M: f64 = 0.1;
 /// Where a column is this wide, metres, rings sample every other column (every
 /// fourth where twice as wide): the render grid's 1 m cells vary little over two.
@@ -172,7 +172,7 @@ impl Renderer {
             // there the spacing grows to that row, up to twice the near one.
             let one_row = depth / (model.mount_height_m * focal_px);
             let spacing =
-                if per_column_m >= FAR_COLUMN_M { 2.0 * spacing } else { one_row.clamp(spacing, 2.0 * spacing) };
+                if per_column_m >= FAR_COLUMN_M { 3.0 * spacing } else { one_row.clamp(spacing, 2.0 * spacing) };
             depth_m *= 1.0 + spacing;
         }
         let cache_columns = rings.iter().map(|r| r.last_column + 1).max().unwrap_or(0);
