@@ -203,8 +203,8 @@ impl Image<'_> {
     /// Draws an object in column u from its top down to `ybuf`; returns its first row.
     fn draw_object(&mut self, u: usize, hit: &Hit, ybuf: i32) -> i32 {
         let top = first_row(hit.top_row).max(0);
-        // [`Hit::shade_at`] without its branch and division a pixel: the top face's shade above
-        // the face row, then the side's line from its face row to its base row, held below.
+        // The top face's shade above the face row, then the side's straight line from its face
+        // row to its base row, held below it (one division an object, not one a pixel).
         let span = hit.base_row - hit.face_row;
         let per_row = if span > 0.0 { 1.0 / span } else { 0.0 };
         let (side, rise) = (hit.side_shade, hit.base_shade - hit.side_shade);

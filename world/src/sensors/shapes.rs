@@ -114,18 +114,6 @@ pub(super) struct Hit {
     pub base_shade: f32,
 }
 
-impl Hit {
-    /// Gray level at a row centre.
-    pub(super) fn shade_at(&self, row_centre: f32) -> f32 {
-        if row_centre < self.face_row {
-            return self.top_shade;
-        }
-        let span = self.base_row - self.face_row;
-        let w = if span > 0.0 { ((row_centre - self.face_row) / span).min(1.0) } else { 1.0 };
-        self.side_shade + (self.base_shade - self.side_shade) * w
-    }
-}
-
 /// One image column's ray X = t·Z, with the factors every object cut by it
 /// needs (computed once per camera, not per object and frame).
 #[derive(Clone, Copy, Debug, Default)]
