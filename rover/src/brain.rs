@@ -13,7 +13,9 @@ use protocol::clock::{tick_to_seconds, TICK_SECONDS};
 use protocol::config::BrainSection;
 use protocol::wire::{DriveCommand, Images, SensorFrame};
 
-use crate::behaviors::{good_health, DaylightClock, Decision, FindCache, FindCacheInputs, Follow, FollowInputs};
+use crate::behaviors::{
+    good_health, DaylightClock, Decision, Escape, EscapeInputs, FindCache, FindCacheInputs, Follow, FollowInputs,
+};
 use crate::fsofm::Fsofm;
 use crate::model::Model;
 use crate::vision::Vision;
@@ -47,6 +49,8 @@ pub struct Brain {
     memberships: [f32; 6],
     find_cache: FindCache,
     follow: Follow,
+    /// The bumper's escape legs, shared by both behaviours.
+    escape: Escape,
     daylight: DaylightClock,
     period_ticks: u64,
     close_range_m: f32,
@@ -75,6 +79,7 @@ impl Brain {
             memberships: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
             find_cache: FindCache::new(seed),
             follow: Follow::new(),
+            escape: Escape::new(seed),
             daylight: DaylightClock::default(),
             period_ticks: (config.perception_period_s / TICK_SECONDS).round().max(1.0) as u64,
             close_range_m: config.close_range_m as f32,
@@ -139,6 +144,18 @@ impl Brain {
         }
         let health = good_health(s.battery, s.internal_temp_c);
         let memberships = if self.vision_steering { self.memberships } else { CLEAR_VIEW };
+        let dt_s = TICK_SECONDS as f32;
+        let escape_rad = match target_point(target) {
+            Some((x_m, y_m)) => self.escape.step(&EscapeInputs {
+                heading_rad: pose.heading_rad,
+                goal_bearing_rad: Some(bearing_to(pose, x_m, y_m)),
+                blocked: s.blocked,
+                speed_mps: s.speed_mps,
+                dt_s,
+            }),
+            None => None,
+        };
+        self.escape.idle(dt_s);
         let (bearing, distance, visual) = match target {
             Target::Stay => (None, None, false),
             Target::Waypoint { x_m, y_m } => (Some(bearing_to(pose, x_m, y_m)), None, false),
@@ -158,6 +175,7 @@ impl Brain {
                     leader_distance_m: Some(d),
                     rocky,
                     blocked: s.blocked,
+                    escape_rad,
                 });
                 let decision = Decision {
                     direction_rad: f.direction_rad,
@@ -184,9 +202,10 @@ impl Brain {
             visual_goal: visual,
             rocky,
             blocked: s.blocked,
+            escape_rad,
             night,
             good_health: health,
-            dt_s: TICK_SECONDS as f32,
+            dt_s,
             progress,
         });
         let speed = if target == Target::Stay { 0.0 } else { decision.speed_mps };
@@ -209,6 +228,11 @@ impl Brain {
         }
     }
 
+    /// Escape legs started since launch (for logs).
+    pub fn escape_legs(&self) -> u64 {
+        self.escape.legs
+    }
+
     /// Seconds the approach has been stuck (the temporal penalty's count).
     pub fn stuck_s(&self) -> f32 {
         self.find_cache.approach_stuck_s()
@@ -222,13 +246,15 @@ fn same_goal(a: Target, b: Target) -> bool {
     }
 }
 
-fn target_distance(t: Target, pose: protocol::messages::Pose) -> Option<f32> {
+fn target_point(t: Target) -> Option<(f32, f32)> {
     match t {
-        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m } | Target::Leader { x_m, y_m } => {
-            Some((x_m - pose.x_m).hypot(y_m - pose.y_m))
-        }
+        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m } | Target::Leader { x_m, y_m } => Some((x_m, y_m)),
         Target::Stay => None,
     }
+}
+
+fn target_distance(t: Target, pose: protocol::messages::Pose) -> Option<f32> {
+    target_point(t).map(|(x_m, y_m)| (x_m - pose.x_m).hypot(y_m - pose.y_m))
 }
 
 /// World bearing from `pose` to a point, clockwise from north.

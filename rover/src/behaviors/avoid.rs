@@ -24,6 +24,10 @@ pub const GOAL: usize = 5;
 const ESCAPE: f32 = 0.3;
 /// How much the bumper (a rock too tall to climb, already touched) refuses.
 const BUMPER: f32 = 1.5;
+/// How strongly an escape leg ([`super::escape`]) pulls: three times a
+/// goal's pull once through the steering's weight 2, so the leg wins while
+/// it lasts and the goal only bends it.
+const ESCAPE_PULL: f32 = 1.5;
 
 /// The obstacle stimuli of a graph and the node that sums them.
 #[derive(Debug, Clone, Copy)]
@@ -37,6 +41,8 @@ pub struct ObstacleNodes {
     /// Obstacle centred (either direction).
     pub centred: NodeId,
     pub bumper: NodeId,
+    /// The bearing of the escape leg under way, if any.
+    pub escape: NodeId,
     /// Clear view ahead (forward): a preference to keep going.
     pub clear_ahead: NodeId,
     /// *Avoid Obstacle*: the sum of the refusals.
@@ -51,17 +57,18 @@ impl ObstacleNodes {
         let total_occlusion = b.stimulus("total_occlusion", Width::Directional);
         let centred = b.stimulus("obstacle_centred", Width::Directional);
         let bumper = b.stimulus("bumper", Width::Directional);
+        let escape = b.stimulus("escape_leg", Width::Directional);
         let clear_ahead = b.stimulus("clear_ahead", Width::Directional);
         let avoid_obstacle = b.node("avoid_obstacle", Rule::Additive, Width::Directional);
-        for s in [left_occluded, right_occluded, total_occlusion, centred, bumper] {
+        for s in [left_occluded, right_occluded, total_occlusion, centred, bumper, escape] {
             b.edge(s, avoid_obstacle, 1.0);
         }
-        Self { left_occluded, right_occluded, total_occlusion, centred, bumper, clear_ahead, avoid_obstacle }
+        Self { left_occluded, right_occluded, total_occlusion, centred, bumper, escape, clear_ahead, avoid_obstacle }
     }
 
     /// Set the stimuli from this tick's memberships, heading (world,
-    /// clockwise from north) and bumper.
-    pub fn set(&self, g: &mut Graph, memberships: &[f32; 6], heading_rad: f32, blocked: bool) {
+    /// clockwise from north), bumper and escape leg.
+    pub fn set(&self, g: &mut Graph, memberships: &[f32; 6], heading_rad: f32, blocked: bool, escape_rad: Option<f32>) {
         let m = |i: usize| if memberships[i].is_finite() { memberships[i].clamp(0.0, 1.0) } else { 0.0 };
         let h = heading_rad;
         g.set_bins(self.left_occluded, refusal(h - FRAC_PI_4, &[h + FRAC_PI_2], m(TURN_RIGHT)));
@@ -70,6 +77,11 @@ impl ObstacleNodes {
         g.set_bins(self.centred, refusal(h, &[h - FRAC_PI_2, h + FRAC_PI_2], m(EITHER_DIRECTION)));
         g.set_bins(self.bumper, refusal(h, &[h + PI], if blocked { BUMPER } else { 0.0 }));
         g.set_bins(self.clear_ahead, cosine_lobe(h, m(FORWARD)));
+        let leg = match escape_rad {
+            Some(e) if e.is_finite() => cosine_lobe(e, ESCAPE_PULL),
+            _ => [0.0; BINS],
+        };
+        g.set_bins(self.escape, leg);
     }
 }
 

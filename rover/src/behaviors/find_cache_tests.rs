@@ -227,3 +227,21 @@ fn dot_draws_every_node_of_find_cache() {
     }
     assert_eq!(dot.matches(" -> ").count(), fc.graph().edges().len() + 1, "edges and the penalty's watch link");
 }
+
+#[test]
+fn an_escape_leg_outweighs_the_goal_ahead_until_it_ends() {
+    let mut fc = FindCache::new(1);
+    // Blocked with the goal straight ahead (east); the leg points south-south-east.
+    let leg = PI - 0.3;
+    let mut inputs = clear_day();
+    inputs.blocked = true;
+    inputs.escape_rad = Some(leg);
+    let d = fc.step(&inputs);
+    assert_eq!(d.action, FindCacheAction::ApproachGoal);
+    assert!(angle_between(leg, d.direction_rad).abs() < 0.5, "toward the leg: {}", d.direction_rad);
+    // The leg over, the goal wins again.
+    inputs.blocked = false;
+    inputs.escape_rad = None;
+    let d = fc.step(&inputs);
+    assert!(angle_between(FRAC_PI_2, d.direction_rad).abs() < 0.1);
+}

@@ -35,6 +35,8 @@ pub struct FollowInputs {
     pub leader_distance_m: Option<f32>,
     pub rocky: bool,
     pub blocked: bool,
+    /// The bearing of the escape leg under way (see [`super::escape`]).
+    pub escape_rad: Option<f32>,
 }
 
 /// Mataric's three cases, plus waiting when there is no one to follow.
@@ -139,7 +141,7 @@ impl Follow {
         let g = &mut self.graph;
         g.set_bins(self.leader_direction, aim.map_or([0.0; ffh::BINS], |a| cosine_lobe(a, 1.0)));
         g.set(self.leader_known, if aim.is_some() { 1.0 } else { 0.0 });
-        self.obstacles.set(g, &inputs.memberships, h, inputs.blocked);
+        self.obstacles.set(g, &inputs.memberships, h, inputs.blocked, inputs.escape_rad);
         let selection = g.evaluate();
         if selection.action != self.trail_leader {
             return FollowDecision { direction_rad: h, speed_mps: 0.0, turn: FollowTurn::Wait };
@@ -176,6 +178,7 @@ mod tests {
             leader_distance_m: Some(30.0),
             rocky: false,
             blocked: false,
+            escape_rad: None,
         }
     }
 
