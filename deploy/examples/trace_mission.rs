@@ -13,6 +13,10 @@ use rover::Controller;
 use world::{World, WorldOptions};
 
 fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let seed: u64 = args.first().map_or(Ok(21), |s| s.parse())?;
     let max = args.get(1).cloned().unwrap_or_else(|| "8h".to_owned());
@@ -63,7 +67,10 @@ fn main() -> anyhow::Result<()> {
         })
         .collect();
     let every = (every_s * 10.0) as u64;
+    // Per rover: ticks fast, rocky crawl, turning crawl, blocked, still.
+    let mut classes = vec![[0u64; 5]; participants.len()];
     let t0 = std::time::Instant::now();
+    let mut day = false;
     loop {
         let t = world.tick();
         if world.may_skip_tick() {
@@ -77,17 +84,42 @@ fn main() -> anyhow::Result<()> {
                     let tick = world.tick_for(p);
                     brains[usize::from(p)].step(&tick)
                 };
+                if t % every == 0 {
+                    println!("cmd p{p} {:?} want {}", command.drive, command.want_images);
+                }
                 world.stage(p, &command);
             }
         }
         for e in world.advance() {
             let line = serde_json::to_string(e)?;
+            day = (day || line.contains("\"sunrise\"")) && !line.contains("\"sunset\"");
             if !line.contains("cache_placed") {
                 println!("{line}");
             }
         }
+        if day {
+            for (k, (_, body)) in world.paths().enumerate() {
+                let v = body.speed_mps;
+                let c = if body.blocked_ticks > 0 {
+                    3
+                } else if v > 0.1 {
+                    0
+                } else if v > 0.015 && v < 0.025 {
+                    1
+                } else if v > 0.0 {
+                    2
+                } else {
+                    4
+                };
+                classes[k][c] += 1;
+            }
+        }
         if t % every == 0 {
             let mut s = format!("t={:.2}h", t as f64 / 36000.0);
+            for p in 0..3u8 {
+                let f = world.tick_for(p).sensors;
+                let _ = write!(s, " bat{:.2}/{:.0}C", f.battery, f.internal_temp_c);
+            }
             for (spec, body) in world.paths() {
                 let _ = write!(
                     s,
@@ -109,5 +141,8 @@ fn main() -> anyhow::Result<()> {
         world.next_tick();
     }
     eprintln!("wall {:.1} s", t0.elapsed().as_secs_f64());
+    for (k, (spec, _)) in world.paths().enumerate() {
+        eprintln!("{}: fast/rocky/slow/blocked/still ticks {:?}", spec.name, classes[k]);
+    }
     Ok(())
 }

@@ -5,7 +5,7 @@
 //!
 //! Perception is the expensive part (a render in the world, a wavelet
 //! transform and one FSOFM recall here), so the rover looks every
-//! `brain.perception_period_s` while driving (one look per 15 cm at top
+//! `brain.perception_period_s` while driving (5 s: one look per 1.5 m at top
 //! speed) and every tick inside `brain.close_range_m` of a goal, and reuses
 //! its last memberships in between; the FFH still steps every tick.
 

@@ -56,6 +56,10 @@ pub struct Controller {
     brief: Option<Brief>,
     task: Task,
     reported: Vec<bool>,
+    /// Sites whose whole spiral was driven without a sighting.
+    searched: Vec<bool>,
+    /// Where the scout's last beacon put it, and when (s).
+    scout_heard: Option<(protocol::messages::Pose, f64)>,
     activity: RoverActivity,
     radio: Radio,
     events: Vec<EventKind>,
@@ -86,6 +90,8 @@ const WAYPOINT_STUCK_S: f32 = 120.0;
 const ROCKY_LABEL: u8 = 5;
 /// Bytes of a site view on the air: 0.5 bit a pixel of a 256 × 128 image.
 const SITE_VIEW_BYTES: usize = 2048;
+/// A scout heard within this long is searching still (a taker keeps clear of it).
+const SCOUT_ALIVE_S: f64 = 600.0;
 /// A path segment goes out at most this often.
 const PATH_PERIOD_TICKS: u64 = 600;
 
@@ -105,6 +111,8 @@ impl Controller {
             brief: None,
             task: Task::Wait,
             reported: Vec::new(),
+            searched: Vec::new(),
+            scout_heard: None,
             activity: RoverActivity::Idle,
             radio: Radio::new(index, role),
             events: Vec::new(),
@@ -126,13 +134,24 @@ impl Controller {
         }
     }
 
-    fn next_search(&self, from: usize) -> Task {
+    /// The next site to search from `pose`: the nearest one neither reported
+    /// nor searched in vain; a retrieval rover that took the search over
+    /// while the scout lives takes the one farthest from the scout instead.
+    fn next_search(&self, pose: protocol::messages::Pose, now_s: f64) -> Task {
         let Some(brief) = &self.brief else {
             return Task::Done;
         };
+        let open = |i: usize| !self.reported[i] && !self.searched.get(i).copied().unwrap_or(false);
+        let away = match self.scout_heard {
+            Some((p, t)) if self.role == Role::Retrieval && now_s - t < SCOUT_ALIVE_S => Some(p),
+            _ => None,
+        };
         let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
-        match brief.hints.iter().enumerate().skip(from).find(|(i, _)| !self.reported[*i]) {
-            Some((i, h)) => Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 },
+        match drive::next_site(&brief.hints, open, (pose.x_m, pose.y_m), away.map(|p| (p.x_m, p.y_m))) {
+            Some(i) => {
+                let h = &brief.hints[i];
+                Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 }
+            }
             None => Task::Home,
         }
     }
@@ -141,7 +160,10 @@ impl Controller {
         let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
             let Some(message) = self.radio.accept(frame) else { continue };
-            if let RadioMessage::Beacon { pose, .. } = &message {
+            if let RadioMessage::Beacon { pose, role, .. } = &message {
+                if *role == Role::Scout && frame.sender != self.index {
+                    self.scout_heard = Some((*pose, now_s));
+                }
                 let i = usize::from(frame.sender);
                 if self.heard.len() <= i {
                     self.heard.resize(i + 1, None);
@@ -192,7 +214,7 @@ impl Controller {
                         self.scouting = true;
                         self.events.push(EventKind::Takeover { task: "scout".to_owned() });
                         self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
-                        self.task = self.next_search(0);
+                        self.task = self.next_search(tick.sensors.pose, protocol::clock::tick_to_seconds(tick.tick));
                     }
                     DispatchOrder::GoHome
                         if matches!(self.task, Task::Wait | Task::Follow { .. } | Task::Search { .. }) =>
@@ -230,7 +252,7 @@ impl Controller {
                         self.send(&RadioMessage::Image { view, chunk: 0, chunks: 1, data });
                     }
                     if matches!(self.task, Task::Search { hint, .. } if hint == c) {
-                        self.task = self.next_search(0);
+                        self.task = self.next_search(s.pose, protocol::clock::tick_to_seconds(tick.tick));
                     }
                     return (DriveCommand::default(), ArmAction::DeployBeacon);
                 }
@@ -251,7 +273,10 @@ impl Controller {
                     Some(&(x_m, y_m)) => Target::Waypoint { x_m, y_m },
                     None => {
                         // Searched the whole circle without a sighting: next site.
-                        self.task = self.next_search(hint + 1);
+                        if let Some(done) = self.searched.get_mut(hint) {
+                            *done = true;
+                        }
+                        self.task = self.next_search(s.pose, protocol::clock::tick_to_seconds(tick.tick));
                         Target::Stay
                     }
                 }
@@ -365,7 +390,7 @@ impl Controller {
 
     /// ALLIANCE: a waiting retrieval rover that has not heard the scout for
     /// too long takes over the search of the sites not yet reported.
-    fn consider_takeover(&mut self, tick: u64) {
+    fn consider_takeover(&mut self, tick: u64, pose: protocol::messages::Pose) {
         if self.role != Role::Retrieval || self.scouting || self.brief.is_none() {
             return;
         }
@@ -380,7 +405,7 @@ impl Controller {
             self.scouting = true;
             self.events.push(EventKind::Takeover { task: "scout".to_owned() });
             self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
-            self.task = self.next_search(0);
+            self.task = self.next_search(pose, now_s);
         }
     }
 
@@ -403,15 +428,20 @@ impl Participant for Controller {
         self.events.clear();
         if let Some(brief) = &tick.brief {
             self.reported = vec![false; brief.hints.len()];
+            self.searched = vec![false; brief.hints.len()];
             self.brief = Some(brief.clone());
-            self.task = if self.role == Role::Scout { self.next_search(0) } else { Task::Wait };
+            self.task = if self.role == Role::Scout {
+                self.next_search(tick.sensors.pose, protocol::clock::tick_to_seconds(tick.tick))
+            } else {
+                Task::Wait
+            };
         }
         self.handle_radio(tick);
         let night = self.brain.observe_daylight(tick.tick, tick.sensors.daylight);
         if !tick.sensors.daylight && self.brief.is_some() {
             return self.sleep(tick.tick);
         }
-        self.consider_takeover(tick.tick);
+        self.consider_takeover(tick.tick, tick.sensors.pose);
         self.brain.perceive(tick.images.as_ref());
         let (drive, arm) = self.decide(tick, night);
         // Looking goes on while a task is under way, resting or not: a rest

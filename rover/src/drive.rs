@@ -2,6 +2,7 @@
 //! through a hint circle. Motion itself is the FFH's ([`crate::brain`]).
 
 use protocol::messages::Pose;
+use protocol::wire::CacheHint;
 
 /// Distance from `pose` to a point.
 pub fn distance(pose: Pose, x_m: f32, y_m: f32) -> f32 {
@@ -27,4 +28,53 @@ pub fn spiral(x_m: f32, y_m: f32, spacing: f32, radius: f32) -> Vec<(f32, f32)> 
         leg += spacing;
     }
     points
+}
+
+/// Which open site to search next from `from`: the nearest, or with `away`
+/// (where another searcher is), the one farthest from it. Ties: the lower index.
+pub fn next_site(
+    hints: &[CacheHint],
+    open: impl Fn(usize) -> bool,
+    from: (f32, f32),
+    away: Option<(f32, f32)>,
+) -> Option<usize> {
+    let d = |h: &CacheHint, p: (f32, f32)| (h.x_m - p.0).hypot(h.y_m - p.1);
+    let score = |h: &CacheHint| match away {
+        Some(a) => -d(h, a),
+        None => d(h, from),
+    };
+    let mut best: Option<(usize, f32)> = None;
+    for (i, h) in hints.iter().enumerate().filter(|(i, _)| open(*i)) {
+        let s = score(h);
+        if best.is_none_or(|(_, b)| s < b) {
+            best = Some((i, s));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hint(x_m: f32, y_m: f32) -> CacheHint {
+        CacheHint { cache: 0, x_m, y_m, radius_m: 200.0 }
+    }
+
+    #[test]
+    fn the_nearest_open_site_or_the_one_farthest_from_the_other_searcher() {
+        let hints = [hint(0.0, 100.0), hint(0.0, 10.0), hint(0.0, -50.0)];
+        assert_eq!(next_site(&hints, |_| true, (0.0, 0.0), None), Some(1));
+        assert_eq!(next_site(&hints, |i| i != 1, (0.0, 0.0), None), Some(2));
+        assert_eq!(next_site(&hints, |_| true, (0.0, 0.0), Some((0.0, 90.0))), Some(2));
+        assert_eq!(next_site(&hints, |_| false, (0.0, 0.0), None), None);
+    }
+
+    #[test]
+    fn the_spiral_starts_at_the_centre_and_reaches_the_radius() {
+        let s = spiral(10.0, 20.0, 16.0, 200.0);
+        assert_eq!(s[0], (10.0, 20.0));
+        let far = s.iter().map(|&(x, y)| (x - 10.0).abs().max((y - 20.0).abs())).fold(0.0, f32::max);
+        assert!(far >= 200.0, "reaches {far}");
+    }
 }

@@ -56,7 +56,9 @@ fn sensors(tick: u64) -> SensorFrame {
 
 #[test]
 fn a_driving_and_looking_tick_allocates_nothing() {
-    let mut rover = rover::Controller::new(0, Role::Scout);
+    // The paper's look rate (0.5 s), so the counted ticks hold many looks.
+    let brain = protocol::config::BrainSection { perception_period_s: 0.5, ..Default::default() };
+    let mut rover = rover::Controller::with_brain(0, Role::Scout, rover::model::Model::embedded_default(), &brain, 0);
     // A textured stereo pair: sky above, gravel below, a rock on the right.
     let (w, h) = (256usize, 128usize);
     let mut stereo = vec![0u8; 2 * w * h];

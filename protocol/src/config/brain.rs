@@ -8,7 +8,12 @@ use serde::{Deserialize, Serialize};
 pub struct BrainSection {
     /// A trained FSOFM model (`bismarc train --out`); default: the one built into the rover.
     pub model: Option<std::path::PathBuf>,
-    /// Simulated seconds between two looks (stereo pair → wavelet → FSOFM) while driving.
+    /// Simulated seconds between two looks (stereo pair → wavelet → FSOFM)
+    /// while driving. The default 5 s is one look per 1.5 m at top speed,
+    /// inside the stereo pair's 2.5 m look-ahead, so every stretch of the
+    /// route is seen before it is driven; with bumper steering (the default)
+    /// the looks feed the landmark map and the site views, not the motion.
+    /// Steering by vision wants a shorter period (the paper's 0.5 s).
     pub perception_period_s: f64,
     /// Inside this range of a goal the rover looks every tick.
     pub close_range_m: f64,
@@ -21,6 +26,6 @@ pub struct BrainSection {
 
 impl Default for BrainSection {
     fn default() -> Self {
-        Self { model: None, perception_period_s: 0.5, close_range_m: 10.0, vision_steering: false }
+        Self { model: None, perception_period_s: 5.0, close_range_m: 10.0, vision_steering: false }
     }
 }
