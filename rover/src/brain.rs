@@ -15,6 +15,7 @@ use protocol::wire::{DriveCommand, Images, SensorFrame};
 
 use crate::behaviors::{
     good_health, DaylightClock, Decision, Escape, EscapeInputs, FindCache, FindCacheInputs, Follow, FollowInputs,
+    Ground,
 };
 use crate::fsofm::Fsofm;
 use crate::model::Model;
@@ -51,6 +52,8 @@ pub struct Brain {
     follow: Follow,
     /// The bumper's escape legs, shared by both behaviours.
     escape: Escape,
+    /// Speed of the last tick, to take the drive's own acceleration out of the tilt.
+    last_speed_mps: f32,
     daylight: DaylightClock,
     period_ticks: u64,
     close_range_m: f32,
@@ -80,6 +83,7 @@ impl Brain {
             find_cache: FindCache::new(seed),
             follow: Follow::new(),
             escape: Escape::new(seed),
+            last_speed_mps: 0.0,
             daylight: DaylightClock::default(),
             period_ticks: (config.perception_period_s / TICK_SECONDS).round().max(1.0) as u64,
             close_range_m: config.close_range_m as f32,
@@ -134,8 +138,16 @@ impl Brain {
     }
 
     /// Level 3: one tick of motion toward `target`.
-    /// `rocky`: the crude map rates the ground here rough (2 cm/s).
-    pub fn steer(&mut self, s: &SensorFrame, target: Target, night: f32, rocky: bool) -> (DriveCommand, Decision) {
+    /// `rocky`: the crude map rates the ground here rough (2 cm/s);
+    /// `rough_ahead`: how rough it rates the ground ahead per compass bin.
+    pub fn steer(
+        &mut self,
+        s: &SensorFrame,
+        target: Target,
+        night: f32,
+        rocky: bool,
+        rough_ahead: [f32; 8],
+    ) -> (DriveCommand, Decision) {
         let pose = s.pose;
         if self.last_target.is_none_or(|t| !same_goal(t, target)) {
             self.find_cache.new_goal();
@@ -145,17 +157,21 @@ impl Brain {
         let health = good_health(s.battery, s.internal_temp_c);
         let memberships = if self.vision_steering { self.memberships } else { CLEAR_VIEW };
         let dt_s = TICK_SECONDS as f32;
+        let tilt_rad = tilt_from_level(s.accel_mps2, (s.speed_mps - self.last_speed_mps) / dt_s);
+        self.last_speed_mps = s.speed_mps;
         let escape_rad = match target_point(target) {
             Some((x_m, y_m)) => self.escape.step(&EscapeInputs {
                 heading_rad: pose.heading_rad,
                 goal_bearing_rad: Some(bearing_to(pose, x_m, y_m)),
                 blocked: s.blocked,
                 speed_mps: s.speed_mps,
+                tilt_rad,
                 dt_s,
             }),
             None => None,
         };
         self.escape.idle(dt_s);
+        let ground = Ground { escape_rad, rough_ahead };
         let (bearing, distance, visual) = match target {
             Target::Stay => (None, None, false),
             Target::Waypoint { x_m, y_m } => (Some(bearing_to(pose, x_m, y_m)), None, false),
@@ -175,7 +191,7 @@ impl Brain {
                     leader_distance_m: Some(d),
                     rocky,
                     blocked: s.blocked,
-                    escape_rad,
+                    ground,
                 });
                 let decision = Decision {
                     direction_rad: f.direction_rad,
@@ -202,7 +218,7 @@ impl Brain {
             visual_goal: visual,
             rocky,
             blocked: s.blocked,
-            escape_rad,
+            ground,
             night,
             good_health: health,
             dt_s,
@@ -255,6 +271,18 @@ fn target_point(t: Target) -> Option<(f32, f32)> {
 
 fn target_distance(t: Target, pose: protocol::messages::Pose) -> Option<f32> {
     target_point(t).map(|(x_m, y_m)| (x_m - pose.x_m).hypot(y_m - pose.y_m))
+}
+
+/// The body's tilt from level, radians, from the accelerometer's specific
+/// force (forward, lateral, up) less the drive's own forward acceleration.
+fn tilt_from_level(accel_mps2: [f32; 3], forward_accel_mps2: f32) -> f32 {
+    let forward = accel_mps2[0] - if forward_accel_mps2.is_finite() { forward_accel_mps2 } else { 0.0 };
+    let t = forward.hypot(accel_mps2[1]).atan2(accel_mps2[2]);
+    if t.is_finite() {
+        t
+    } else {
+        0.0
+    }
 }
 
 /// World bearing from `pose` to a point, clockwise from north.

@@ -83,7 +83,10 @@ pub struct Controller {
 }
 
 /// The stuck approach to one search waypoint gives it up after this long.
-const WAYPOINT_STUCK_S: f32 = 120.0;
+const WAYPOINT_STUCK_S: f32 = 300.0;
+/// A search waypoint this close is passed: the goal camera sees 10 m round,
+/// so the last metres to a corner of the spiral add nothing to the search.
+const WAYPOINT_PASSED_M: f32 = 4.0;
 /// A crude-map label from which the ground counts as rocky: a rocky patch
 /// adds three label steps to the one or two of ordinary slope and roughness
 /// (the paper's 2 cm/s).
@@ -263,7 +266,7 @@ impl Controller {
                 let hint = *hint;
                 // A waypoint reached, or one the way to which stays stuck, is passed.
                 if let Some(&(x, y)) = route.get(*next) {
-                    let far = drive::distance(s.pose, x, y) >= ARRIVE_M;
+                    let far = drive::distance(s.pose, x, y) >= WAYPOINT_PASSED_M;
                     if !far || self.brain.stuck_s() > WAYPOINT_STUCK_S {
                         self.skipped += u32::from(far);
                         *next += 1;
@@ -333,7 +336,8 @@ impl Controller {
             Task::Wait | Task::Done => Target::Stay,
         };
         let rocky = self.brief.as_ref().is_some_and(|b| b.crude.label(s.pose.x_m, s.pose.y_m) >= ROCKY_LABEL);
-        let (drive, decision) = self.brain.steer(&s, target, night, rocky);
+        let rough = self.brief.as_ref().map_or([0.0; 8], |b| drive::rough_ahead(&b.crude, s.pose, ROCKY_LABEL));
+        let (drive, decision) = self.brain.steer(&s, target, night, rocky, rough);
         if tick.tick.is_multiple_of(600) {
             tracing::debug!(
                 tick = tick.tick,
@@ -343,6 +347,9 @@ impl Controller {
                 battery = s.battery,
                 internal_c = s.internal_temp_c,
                 memberships = ?self.brain.memberships(),
+                rover = self.index,
+                stuck_s = self.brain.stuck_s(),
+                target = ?target,
                 "brain"
             );
         }

@@ -2,7 +2,7 @@
 //! through a hint circle. Motion itself is the FFH's ([`crate::brain`]).
 
 use protocol::messages::Pose;
-use protocol::wire::CacheHint;
+use protocol::wire::{CacheHint, CrudeBrief};
 
 /// Distance from `pose` to a point.
 pub fn distance(pose: Pose, x_m: f32, y_m: f32) -> f32 {
@@ -28,6 +28,27 @@ pub fn spiral(x_m: f32, y_m: f32, spacing: f32, radius: f32) -> Vec<(f32, f32)> 
         leg += spacing;
     }
     points
+}
+
+/// Distances at which the crude map is read ahead in each compass direction.
+const ROUGH_LOOKAHEAD_M: [f32; 2] = [4.0, 8.0];
+
+/// How rough the ground ahead is in each of the eight compass directions
+/// (bin k at k × 45° clockwise from north): the share of the crude map's
+/// cells read ahead that are labelled `rough_label` or more (0, ½ or 1).
+/// The crude map is what every rover is handed at landing.
+pub fn rough_ahead(crude: &CrudeBrief, pose: Pose, rough_label: u8) -> [f32; 8] {
+    let mut out = [0.0; 8];
+    let share = 1.0 / ROUGH_LOOKAHEAD_M.len() as f32;
+    for (k, o) in out.iter_mut().enumerate() {
+        let (sin, cos) = (k as f32 * std::f32::consts::FRAC_PI_4).sin_cos();
+        for d in ROUGH_LOOKAHEAD_M {
+            if crude.label(pose.x_m + d * sin, pose.y_m + d * cos) >= rough_label {
+                *o += share;
+            }
+        }
+    }
+    out
 }
 
 /// Which open site to search next from `from`: the nearest, or with `away`
@@ -68,6 +89,21 @@ mod tests {
         assert_eq!(next_site(&hints, |i| i != 1, (0.0, 0.0), None), Some(2));
         assert_eq!(next_site(&hints, |_| true, (0.0, 0.0), Some((0.0, 90.0))), Some(2));
         assert_eq!(next_site(&hints, |_| false, (0.0, 0.0), None), None);
+    }
+
+    #[test]
+    fn rough_ahead_reads_the_crude_map_in_each_direction() {
+        // 4 × 4 cells of 5 m; the column x in 10..15 m is rough.
+        let mut labels = vec![0u8; 8];
+        for row in 0..4 {
+            // Two labels a byte, low nibble first (see CrudeBrief::label).
+            labels[row * 2 + 1] = 7;
+        }
+        let crude = CrudeBrief { cols: 4, rows: 4, cell_m: 5.0, labels };
+        let pose = Pose { x_m: 7.5, y_m: 7.5, heading_rad: 0.0 };
+        let r = rough_ahead(&crude, pose, 5);
+        assert_eq!(r[2], 0.5, "east: 4 m is rough, 8 m is past it: {r:?}");
+        assert_eq!(r[6], 0.0, "west is smooth: {r:?}");
     }
 
     #[test]

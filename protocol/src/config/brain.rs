@@ -15,7 +15,10 @@ pub struct BrainSection {
     /// the looks feed the landmark map and the site views, not the motion.
     /// Steering by vision wants a shorter period (the paper's 0.5 s).
     pub perception_period_s: f64,
-    /// Inside this range of a goal the rover looks every tick.
+    /// Inside this range of a goal the rover looks every tick. Default 0 (off):
+    /// with bumper steering the looks do not steer, and the 1 cm/s approach
+    /// inside 10 m would look some 10,000 times for nothing; the goal camera
+    /// guides the approach. Set 10 with `vision_steering = true`.
     pub close_range_m: f64,
     /// Steer by the FSOFM's memberships. Off (the default until the trained
     /// map generalizes, see the model's held-out recall): the FFH's obstacle
@@ -26,6 +29,6 @@ pub struct BrainSection {
 
 impl Default for BrainSection {
     fn default() -> Self {
-        Self { model: None, perception_period_s: 5.0, close_range_m: 10.0, vision_steering: false }
+        Self { model: None, perception_period_s: 5.0, close_range_m: 0.0, vision_steering: false }
     }
 }

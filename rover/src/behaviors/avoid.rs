@@ -28,6 +28,12 @@ const BUMPER: f32 = 1.5;
 /// goal's pull once through the steering's weight 2, so the leg wins while
 /// it lasts and the goal only bends it.
 const ESCAPE_PULL: f32 = 1.5;
+/// How much smooth ground ahead (no rocky cells of the crude map, where the
+/// rover would crawl at 2 cm/s) is preferred: through the steering's weight
+/// 2 it equals a goal's pull, so the rover bends up to 45° off its goal to
+/// stay on smooth ground. A preference, not a refusal: it lowers no direction,
+/// so the rover never stops for it, and ground alike all round adds nothing.
+const SMOOTH: f32 = 0.5;
 
 /// The obstacle stimuli of a graph and the node that sums them.
 #[derive(Debug, Clone, Copy)]
@@ -43,6 +49,8 @@ pub struct ObstacleNodes {
     pub bumper: NodeId,
     /// The bearing of the escape leg under way, if any.
     pub escape: NodeId,
+    /// Smooth ground ahead per compass direction (the crude map).
+    pub smooth_ground: NodeId,
     /// Clear view ahead (forward): a preference to keep going.
     pub clear_ahead: NodeId,
     /// *Avoid Obstacle*: the sum of the refusals.
@@ -58,17 +66,29 @@ impl ObstacleNodes {
         let centred = b.stimulus("obstacle_centred", Width::Directional);
         let bumper = b.stimulus("bumper", Width::Directional);
         let escape = b.stimulus("escape_leg", Width::Directional);
+        let smooth_ground = b.stimulus("smooth_ground", Width::Directional);
         let clear_ahead = b.stimulus("clear_ahead", Width::Directional);
         let avoid_obstacle = b.node("avoid_obstacle", Rule::Additive, Width::Directional);
-        for s in [left_occluded, right_occluded, total_occlusion, centred, bumper, escape] {
+        for s in [left_occluded, right_occluded, total_occlusion, centred, bumper, escape, smooth_ground] {
             b.edge(s, avoid_obstacle, 1.0);
         }
-        Self { left_occluded, right_occluded, total_occlusion, centred, bumper, escape, clear_ahead, avoid_obstacle }
+        Self {
+            left_occluded,
+            right_occluded,
+            total_occlusion,
+            centred,
+            bumper,
+            escape,
+            smooth_ground,
+            clear_ahead,
+            avoid_obstacle,
+        }
     }
 
     /// Set the stimuli from this tick's memberships, heading (world,
-    /// clockwise from north), bumper and escape leg.
-    pub fn set(&self, g: &mut Graph, memberships: &[f32; 6], heading_rad: f32, blocked: bool, escape_rad: Option<f32>) {
+    /// clockwise from north), bumper, escape leg and the ground ahead.
+    pub fn set(&self, g: &mut Graph, memberships: &[f32; 6], heading_rad: f32, blocked: bool, ground: &Ground) {
+        let escape_rad = ground.escape_rad;
         let m = |i: usize| if memberships[i].is_finite() { memberships[i].clamp(0.0, 1.0) } else { 0.0 };
         let h = heading_rad;
         g.set_bins(self.left_occluded, refusal(h - FRAC_PI_4, &[h + FRAC_PI_2], m(TURN_RIGHT)));
@@ -82,7 +102,23 @@ impl ObstacleNodes {
             _ => [0.0; BINS],
         };
         g.set_bins(self.escape, leg);
+        let unit = |v: f32| if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+        // Smoother than the roughest way counts: ground the same all round adds nothing.
+        let roughest = ground.rough_ahead.iter().copied().map(unit).fold(0.0, f32::max);
+        let mut smooth = [0.0; BINS];
+        for (o, v) in smooth.iter_mut().zip(ground.rough_ahead) {
+            *o = SMOOTH * (roughest - unit(v));
+        }
+        g.set_bins(self.smooth_ground, smooth);
     }
+}
+
+/// What the bumper and the crude map add to the view: the escape leg under
+/// way ([`super::escape`]) and the rough ground ahead per compass bin.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Ground {
+    pub escape_rad: Option<f32>,
+    pub rough_ahead: [f32; BINS],
 }
 
 /// `strength` × (−lobe toward the obstacle + ESCAPE × lobes toward the ways out, shared).

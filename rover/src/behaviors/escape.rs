@@ -8,6 +8,10 @@
 //! the leg outweighs the goal's pull while it lasts, and the goal's lobe
 //! still bends it.
 //!
+//! The accelerometer adds a reflex the terrain demands (tip-over at 35°):
+//! tilted past [`STEEP_RAD`], the rover turns round and drives a leg back
+//! the way it came, off the slope it was climbing onto.
+//!
 //! Pure and seeded: the same bumper hits give the same legs.
 
 use std::f32::consts::{FRAC_PI_4, FRAC_PI_8};
@@ -25,6 +29,10 @@ pub const LEG_TIMEOUT_S: f32 = 90.0;
 pub const SAME_OBSTACLE_S: f32 = 30.0;
 /// Legs on one side before the other side is tried.
 pub const LEGS_PER_SIDE: u32 = 4;
+/// Tilt (from the accelerometer) past which the rover backs off the slope: 22°.
+pub const STEEP_RAD: f32 = 0.384;
+/// The leg back off a slope, metres.
+pub const STEEP_LEG_M: f32 = 3.0;
 /// The turn away from the blocked heading, radians (100°–140°).
 const TURN_MIN_RAD: f32 = 1.745;
 const TURN_MAX_RAD: f32 = 2.443;
@@ -40,6 +48,8 @@ pub struct EscapeInputs {
     pub blocked: bool,
     /// Ground speed made good (odometry).
     pub speed_mps: f32,
+    /// How far the body is tilted from level (accelerometer), radians.
+    pub tilt_rad: f32,
     pub dt_s: f32,
 }
 
@@ -62,6 +72,9 @@ struct Leg {
     bearing_rad: f32,
     travelled_m: f32,
     elapsed_s: f32,
+    length_m: f32,
+    /// A leg back off a slope (another steep reading does not start a new one).
+    steep: bool,
 }
 
 impl Escape {
@@ -79,7 +92,16 @@ impl Escape {
     /// One tick; returns the bearing of the leg under way (world frame).
     pub fn step(&mut self, i: &EscapeInputs) -> Option<f32> {
         let dt = if i.dt_s.is_finite() { i.dt_s.max(0.0) } else { 0.0 };
-        if i.blocked {
+        if i.tilt_rad.is_finite() && i.tilt_rad > STEEP_RAD && !self.leg.is_some_and(|l| l.steep) {
+            self.leg = Some(Leg {
+                bearing_rad: i.heading_rad + std::f32::consts::PI,
+                travelled_m: 0.0,
+                elapsed_s: 0.0,
+                length_m: STEEP_LEG_M,
+                steep: true,
+            });
+            self.legs += 1;
+        } else if i.blocked {
             match &mut self.leg {
                 None => self.start(i),
                 // Blocked again once the turn is done: a leg further round.
@@ -94,7 +116,7 @@ impl Escape {
         leg.travelled_m += if i.speed_mps.is_finite() { i.speed_mps.abs() * dt } else { 0.0 };
         leg.elapsed_s += dt;
         let bearing = leg.bearing_rad;
-        if leg.travelled_m >= LEG_M || leg.elapsed_s >= LEG_TIMEOUT_S {
+        if leg.travelled_m >= leg.length_m || leg.elapsed_s >= LEG_TIMEOUT_S {
             self.leg = None;
             self.since_leg_s = 0.0;
         }
@@ -129,7 +151,13 @@ impl Escape {
             };
         }
         let turn = self.rng.gen_range(TURN_MIN_RAD..TURN_MAX_RAD);
-        self.leg = Some(Leg { bearing_rad: i.heading_rad + self.side * turn, travelled_m: 0.0, elapsed_s: 0.0 });
+        self.leg = Some(Leg {
+            bearing_rad: i.heading_rad + self.side * turn,
+            travelled_m: 0.0,
+            elapsed_s: 0.0,
+            length_m: LEG_M,
+            steep: false,
+        });
         self.legs += 1;
     }
 }
@@ -139,7 +167,7 @@ mod tests {
     use super::*;
 
     fn blocked(heading_rad: f32, goal: Option<f32>) -> EscapeInputs {
-        EscapeInputs { heading_rad, goal_bearing_rad: goal, blocked: true, speed_mps: 0.0, dt_s: 0.1 }
+        EscapeInputs { heading_rad, goal_bearing_rad: goal, blocked: true, speed_mps: 0.0, tilt_rad: 0.0, dt_s: 0.1 }
     }
 
     #[test]
@@ -183,5 +211,23 @@ mod tests {
             sides.push(b.signum());
         }
         assert!(sides.contains(&1.0) && sides.contains(&-1.0), "{sides:?}");
+    }
+
+    #[test]
+    fn a_steep_tilt_turns_the_rover_round_for_a_longer_leg() {
+        let mut e = Escape::new(1);
+        let level = EscapeInputs { heading_rad: 1.0, speed_mps: 0.3, dt_s: 0.1, ..Default::default() };
+        assert_eq!(e.step(&level), None);
+        let steep = EscapeInputs { tilt_rad: 0.45, ..level };
+        let b = e.step(&steep).expect("a leg back");
+        assert!((b - 1.0 - std::f32::consts::PI).abs() < 1e-5);
+        // Still steep while turning: the same leg, not a new one.
+        assert_eq!(e.step(&EscapeInputs { heading_rad: 2.0, ..steep }), Some(b));
+        let mut ticks = 1;
+        while e.step(&level).is_some() {
+            ticks += 1;
+            assert!(ticks < 200);
+        }
+        assert!((95..=105).contains(&ticks), "{ticks} ticks for 3 m at 0.3 m/s");
     }
 }

@@ -30,7 +30,7 @@ use ffh::{cosine_lobe, Graph, GraphBuilder, NodeId, Rule, Width};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::avoid::{angle_between, is_avoidance, top_membership, ObstacleNodes, FORWARD, GOAL};
+use super::avoid::{angle_between, is_avoidance, top_membership, Ground, ObstacleNodes, FORWARD, GOAL};
 
 /// The paper's motivational input to Find Cache.
 pub const MOTIVATION: f32 = 4.0;
@@ -73,8 +73,8 @@ pub struct FindCacheInputs {
     pub rocky: bool,
     /// The bumper touched a rock too tall to climb.
     pub blocked: bool,
-    /// The bearing of the escape leg under way (see [`super::escape`]).
-    pub escape_rad: Option<f32>,
+    /// The escape leg under way and the rough ground ahead.
+    pub ground: Ground,
     /// The *Night* stimulus (see [`super::health::night`]).
     pub night: f32,
     /// The *Good Health* stimulus (see [`super::health::good_health`]).
@@ -266,7 +266,7 @@ impl FindCache {
         };
         g.set_bins(n.goal_direction, goal_bins);
         g.set_bins(n.explore_direction, cosine_lobe(self.explore_bearing_rad, 1.0));
-        n.obstacles.set(g, &inputs.memberships, inputs.heading_rad, inputs.blocked, inputs.escape_rad);
+        n.obstacles.set(g, &inputs.memberships, inputs.heading_rad, inputs.blocked, &inputs.ground);
 
         let selection = g.evaluate();
         let dt = if inputs.dt_s.is_finite() { inputs.dt_s.max(0.0) } else { 0.0 };

@@ -235,13 +235,30 @@ fn an_escape_leg_outweighs_the_goal_ahead_until_it_ends() {
     let leg = PI - 0.3;
     let mut inputs = clear_day();
     inputs.blocked = true;
-    inputs.escape_rad = Some(leg);
+    inputs.ground.escape_rad = Some(leg);
     let d = fc.step(&inputs);
     assert_eq!(d.action, FindCacheAction::ApproachGoal);
     assert!(angle_between(leg, d.direction_rad).abs() < 0.5, "toward the leg: {}", d.direction_rad);
     // The leg over, the goal wins again.
     inputs.blocked = false;
-    inputs.escape_rad = None;
+    inputs.ground.escape_rad = None;
+    let d = fc.step(&inputs);
+    assert!(angle_between(FRAC_PI_2, d.direction_rad).abs() < 0.1);
+}
+
+#[test]
+fn rough_ground_ahead_bends_the_path_to_smooth_ground_without_stopping() {
+    let mut fc = FindCache::new(1);
+    let mut inputs = clear_day();
+    // Goal east; the crude map rates east and north-east rough, south-east smooth.
+    inputs.ground.rough_ahead = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let d = fc.step(&inputs);
+    assert_eq!(d.action, FindCacheAction::ApproachGoal);
+    let off = angle_between(FRAC_PI_2, d.direction_rad);
+    assert!(off > 0.2 && off < 0.9, "bent toward the south-east: {off}");
+    assert!(d.speed_mps > 0.0);
+    // Rough all round: straight on.
+    inputs.ground.rough_ahead = [1.0; 8];
     let d = fc.step(&inputs);
     assert!(angle_between(FRAC_PI_2, d.direction_rad).abs() < 0.1);
 }

@@ -18,7 +18,7 @@ use std::f32::consts::{FRAC_PI_4, FRAC_PI_8};
 
 use ffh::{cosine_lobe, Graph, GraphBuilder, NodeId, Rule, Width};
 
-use super::avoid::{angle_between, is_avoidance, top_membership, ObstacleNodes, FORWARD};
+use super::avoid::{angle_between, is_avoidance, top_membership, Ground, ObstacleNodes, FORWARD};
 use super::find_cache::{ROCKY_SPEED_MPS, TOP_SPEED_MPS, TURN_SPEED_MPS};
 
 /// Closer than this to the leader the follower waits (no tailgating).
@@ -35,8 +35,8 @@ pub struct FollowInputs {
     pub leader_distance_m: Option<f32>,
     pub rocky: bool,
     pub blocked: bool,
-    /// The bearing of the escape leg under way (see [`super::escape`]).
-    pub escape_rad: Option<f32>,
+    /// The escape leg under way and the rough ground ahead.
+    pub ground: Ground,
 }
 
 /// Mataric's three cases, plus waiting when there is no one to follow.
@@ -141,7 +141,7 @@ impl Follow {
         let g = &mut self.graph;
         g.set_bins(self.leader_direction, aim.map_or([0.0; ffh::BINS], |a| cosine_lobe(a, 1.0)));
         g.set(self.leader_known, if aim.is_some() { 1.0 } else { 0.0 });
-        self.obstacles.set(g, &inputs.memberships, h, inputs.blocked, inputs.escape_rad);
+        self.obstacles.set(g, &inputs.memberships, h, inputs.blocked, &inputs.ground);
         let selection = g.evaluate();
         if selection.action != self.trail_leader {
             return FollowDecision { direction_rad: h, speed_mps: 0.0, turn: FollowTurn::Wait };
@@ -178,7 +178,7 @@ mod tests {
             leader_distance_m: Some(30.0),
             rocky: false,
             blocked: false,
-            escape_rad: None,
+            ground: Ground::default(),
         }
     }
 

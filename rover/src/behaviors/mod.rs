@@ -9,6 +9,7 @@ pub mod find_cache;
 pub mod follow;
 pub mod health;
 
+pub use avoid::Ground;
 pub use escape::{Escape, EscapeInputs};
 pub use find_cache::{Decision, FindCache, FindCacheAction, FindCacheInputs};
 pub use follow::{Follow, FollowDecision, FollowInputs, FollowTurn};
