@@ -205,8 +205,14 @@ impl Controller {
                 }
                 match order {
                     DispatchOrder::Retrieve { cache, x_m, y_m }
-                        if matches!(self.task, Task::Wait | Task::Follow { .. }) =>
+                        if matches!(self.task, Task::Wait | Task::Follow { .. })
+                            || (self.role == Role::Retrieval && matches!(self.task, Task::Search { .. })) =>
                     {
+                        // A retrieval rover searching in the scout's stead fetches
+                        // what the lander sends it to (often the cache it just found).
+                        if self.role == Role::Retrieval {
+                            self.scouting = false;
+                        }
                         self.task = Task::Fetch { cache, x_m, y_m };
                     }
                     DispatchOrder::Follow { leader } if self.task == Task::Wait => {
