@@ -80,6 +80,9 @@ pub struct Controller {
     last_action: usize,
     /// Search waypoints skipped because the way was stuck.
     pub skipped: u32,
+    /// Odometry at the last route view, and route views sent.
+    route_view_from: Option<protocol::messages::Pose>,
+    route_views: u16,
 }
 
 /// The stuck approach to one search waypoint gives it up after this long.
@@ -95,6 +98,10 @@ const ROCKY_LABEL: u8 = 5;
 const SITE_VIEW_BYTES: usize = 2048;
 /// A scout heard within this long is searching still (a taker keeps clear of it).
 const SCOUT_ALIVE_S: f64 = 600.0;
+/// The scout sends a view of its route every this many metres of odometry.
+const ROUTE_VIEW_M: f32 = 50.0;
+/// Route views are numbered from here (site views carry their cache's number).
+const ROUTE_VIEW_FIRST: u16 = 256;
 /// A path segment goes out at most this often.
 const PATH_PERIOD_TICKS: u64 = 600;
 
@@ -128,6 +135,8 @@ impl Controller {
             landmarks_sent: 0,
             last_action: 0,
             skipped: 0,
+            route_view_from: None,
+            route_views: 0,
         }
     }
 
@@ -365,6 +374,7 @@ impl Controller {
             }
         }
         self.note_obstacle(&s);
+        self.route_view(&s);
         (drive, ArmAction::None)
     }
 
@@ -392,6 +402,25 @@ impl Controller {
             }
         }
         self.last_action = top;
+    }
+
+    /// Paper §5: wavelet-compressed views of the route, one every
+    /// [`ROUTE_VIEW_M`] of odometry while scouting, at image priority (the
+    /// lowest class, so they never delay a beacon or an order).
+    fn route_view(&mut self, s: &protocol::wire::SensorFrame) {
+        if !self.scouting {
+            return;
+        }
+        let from = *self.route_view_from.get_or_insert(s.odometry);
+        if drive::distance(s.odometry, from.x_m, from.y_m) < ROUTE_VIEW_M {
+            return;
+        }
+        self.route_view_from = Some(s.odometry);
+        if let Some(data) = self.brain.compressed_view(SITE_VIEW_BYTES) {
+            let view = ROUTE_VIEW_FIRST.saturating_add(self.route_views);
+            self.route_views = self.route_views.saturating_add(1);
+            self.send(&RadioMessage::Image { view, chunk: 0, chunks: 1, data });
+        }
     }
 
     fn record_cache(&mut self, s: protocol::wire::SensorFrame, cache: u8) {
