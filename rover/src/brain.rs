@@ -5,7 +5,7 @@
 //!
 //! Perception is the expensive part (a render in the world, a wavelet
 //! transform and one FSOFM recall here), so the rover looks every
-//! `brain.perception_period_s` while driving (one look per 15 cm at top
+//! `brain.perception_period_s` while driving (5 s: one look per 1.5 m at top
 //! speed) and every tick inside `brain.close_range_m` of a goal, and reuses
 //! its last memberships in between; the FFH still steps every tick.
 
@@ -13,7 +13,10 @@ use protocol::clock::{tick_to_seconds, TICK_SECONDS};
 use protocol::config::BrainSection;
 use protocol::wire::{DriveCommand, Images, SensorFrame};
 
-use crate::behaviors::{good_health, DaylightClock, Decision, FindCache, FindCacheInputs, Follow, FollowInputs};
+use crate::behaviors::{
+    good_health, DaylightClock, Decision, Escape, EscapeInputs, FindCache, FindCacheInputs, Follow, FollowInputs,
+    Ground,
+};
 use crate::fsofm::Fsofm;
 use crate::model::Model;
 use crate::vision::Vision;
@@ -47,6 +50,10 @@ pub struct Brain {
     memberships: [f32; 6],
     find_cache: FindCache,
     follow: Follow,
+    /// The bumper's escape legs, shared by both behaviours.
+    escape: Escape,
+    /// Speed of the last tick, to take the drive's own acceleration out of the tilt.
+    last_speed_mps: f32,
     daylight: DaylightClock,
     period_ticks: u64,
     close_range_m: f32,
@@ -75,6 +82,8 @@ impl Brain {
             memberships: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
             find_cache: FindCache::new(seed),
             follow: Follow::new(),
+            escape: Escape::new(seed),
+            last_speed_mps: 0.0,
             daylight: DaylightClock::default(),
             period_ticks: (config.perception_period_s / TICK_SECONDS).round().max(1.0) as u64,
             close_range_m: config.close_range_m as f32,
@@ -129,8 +138,16 @@ impl Brain {
     }
 
     /// Level 3: one tick of motion toward `target`.
-    /// `rocky`: the crude map rates the ground here rough (2 cm/s).
-    pub fn steer(&mut self, s: &SensorFrame, target: Target, night: f32, rocky: bool) -> (DriveCommand, Decision) {
+    /// `rocky`: the crude map rates the ground here rough (2 cm/s);
+    /// `rough_ahead`: how rough it rates the ground ahead per compass bin.
+    pub fn steer(
+        &mut self,
+        s: &SensorFrame,
+        target: Target,
+        night: f32,
+        rocky: bool,
+        rough_ahead: [f32; 8],
+    ) -> (DriveCommand, Decision) {
         let pose = s.pose;
         if self.last_target.is_none_or(|t| !same_goal(t, target)) {
             self.find_cache.new_goal();
@@ -139,6 +156,22 @@ impl Brain {
         }
         let health = good_health(s.battery, s.internal_temp_c);
         let memberships = if self.vision_steering { self.memberships } else { CLEAR_VIEW };
+        let dt_s = TICK_SECONDS as f32;
+        let tilt_rad = tilt_from_level(s.accel_mps2, (s.speed_mps - self.last_speed_mps) / dt_s);
+        self.last_speed_mps = s.speed_mps;
+        let escape_rad = match target_point(target) {
+            Some((x_m, y_m)) => self.escape.step(&EscapeInputs {
+                heading_rad: pose.heading_rad,
+                goal_bearing_rad: Some(bearing_to(pose, x_m, y_m)),
+                blocked: s.blocked,
+                speed_mps: s.speed_mps,
+                tilt_rad,
+                dt_s,
+            }),
+            None => None,
+        };
+        self.escape.idle(dt_s);
+        let ground = Ground { escape_rad, rough_ahead };
         let (bearing, distance, visual) = match target {
             Target::Stay => (None, None, false),
             Target::Waypoint { x_m, y_m } => (Some(bearing_to(pose, x_m, y_m)), None, false),
@@ -158,6 +191,7 @@ impl Brain {
                     leader_distance_m: Some(d),
                     rocky,
                     blocked: s.blocked,
+                    ground,
                 });
                 let decision = Decision {
                     direction_rad: f.direction_rad,
@@ -184,9 +218,10 @@ impl Brain {
             visual_goal: visual,
             rocky,
             blocked: s.blocked,
+            ground,
             night,
             good_health: health,
-            dt_s: TICK_SECONDS as f32,
+            dt_s,
             progress,
         });
         let speed = if target == Target::Stay { 0.0 } else { decision.speed_mps };
@@ -209,6 +244,11 @@ impl Brain {
         }
     }
 
+    /// Escape legs started since launch (for logs).
+    pub fn escape_legs(&self) -> u64 {
+        self.escape.legs
+    }
+
     /// Seconds the approach has been stuck (the temporal penalty's count).
     pub fn stuck_s(&self) -> f32 {
         self.find_cache.approach_stuck_s()
@@ -222,12 +262,26 @@ fn same_goal(a: Target, b: Target) -> bool {
     }
 }
 
-fn target_distance(t: Target, pose: protocol::messages::Pose) -> Option<f32> {
+fn target_point(t: Target) -> Option<(f32, f32)> {
     match t {
-        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m } | Target::Leader { x_m, y_m } => {
-            Some((x_m - pose.x_m).hypot(y_m - pose.y_m))
-        }
+        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m } | Target::Leader { x_m, y_m } => Some((x_m, y_m)),
         Target::Stay => None,
+    }
+}
+
+fn target_distance(t: Target, pose: protocol::messages::Pose) -> Option<f32> {
+    target_point(t).map(|(x_m, y_m)| (x_m - pose.x_m).hypot(y_m - pose.y_m))
+}
+
+/// The body's tilt from level, radians, from the accelerometer's specific
+/// force (forward, lateral, up) less the drive's own forward acceleration.
+fn tilt_from_level(accel_mps2: [f32; 3], forward_accel_mps2: f32) -> f32 {
+    let forward = accel_mps2[0] - if forward_accel_mps2.is_finite() { forward_accel_mps2 } else { 0.0 };
+    let t = forward.hypot(accel_mps2[1]).atan2(accel_mps2[2]);
+    if t.is_finite() {
+        t
+    } else {
+        0.0
     }
 }
 

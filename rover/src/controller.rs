@@ -59,6 +59,10 @@ pub struct Controller {
     brief: Option<Brief>,
     task: Task,
     reported: Vec<bool>,
+    /// Sites whose whole spiral was driven without a sighting.
+    searched: Vec<bool>,
+    /// Where the scout's last beacon put it, and when (s).
+    scout_heard: Option<(protocol::messages::Pose, f64)>,
     activity: RoverActivity,
     radio: Radio,
     events: Vec<EventKind>,
@@ -79,16 +83,28 @@ pub struct Controller {
     last_action: usize,
     /// Search waypoints skipped because the way was stuck.
     pub skipped: u32,
+    /// Odometry at the last route view, and route views sent.
+    route_view_from: Option<protocol::messages::Pose>,
+    route_views: u16,
 }
 
 /// The stuck approach to one search waypoint gives it up after this long.
-const WAYPOINT_STUCK_S: f32 = 120.0;
+const WAYPOINT_STUCK_S: f32 = 300.0;
+/// A search waypoint this close is passed: the goal camera sees 10 m round,
+/// so the last metres to a corner of the spiral add nothing to the search.
+const WAYPOINT_PASSED_M: f32 = 4.0;
 /// A crude-map label from which the ground counts as rocky: a rocky patch
 /// adds three label steps to the one or two of ordinary slope and roughness
 /// (the paper's 2 cm/s).
 const ROCKY_LABEL: u8 = 5;
 /// Bytes of a site view on the air: 0.5 bit a pixel of a 256 × 128 image.
 const SITE_VIEW_BYTES: usize = 2048;
+/// A scout heard within this long is searching still (a taker keeps clear of it).
+const SCOUT_ALIVE_S: f64 = 600.0;
+/// The scout sends a view of its route every this many metres of odometry.
+const ROUTE_VIEW_M: f32 = 50.0;
+/// Route views are numbered from here (site views carry their cache's number).
+const ROUTE_VIEW_FIRST: u16 = 256;
 /// A path segment goes out at most this often.
 const PATH_PERIOD_TICKS: u64 = 600;
 
@@ -108,6 +124,8 @@ impl Controller {
             brief: None,
             task: Task::Wait,
             reported: Vec::new(),
+            searched: Vec::new(),
+            scout_heard: None,
             activity: RoverActivity::Idle,
             radio: Radio::new(index, role),
             events: Vec::new(),
@@ -120,6 +138,8 @@ impl Controller {
             landmarks_sent: 0,
             last_action: 0,
             skipped: 0,
+            route_view_from: None,
+            route_views: 0,
         }
     }
 
@@ -129,13 +149,24 @@ impl Controller {
         }
     }
 
-    fn next_search(&self, from: usize) -> Task {
+    /// The next site to search from `pose`: the nearest one neither reported
+    /// nor searched in vain; a retrieval rover that took the search over
+    /// while the scout lives takes the one farthest from the scout instead.
+    fn next_search(&self, pose: protocol::messages::Pose, now_s: f64) -> Task {
         let Some(brief) = &self.brief else {
             return Task::Done;
         };
+        let open = |i: usize| !self.reported[i] && !self.searched.get(i).copied().unwrap_or(false);
+        let away = match self.scout_heard {
+            Some((p, t)) if self.role == Role::Retrieval && now_s - t < SCOUT_ALIVE_S => Some(p),
+            _ => None,
+        };
         let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
-        match brief.hints.iter().enumerate().skip(from).find(|(i, _)| !self.reported[*i]) {
-            Some((i, h)) => Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 },
+        match drive::next_site(&brief.hints, open, (pose.x_m, pose.y_m), away.map(|p| (p.x_m, p.y_m))) {
+            Some(i) => {
+                let h = &brief.hints[i];
+                Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 }
+            }
             None => Task::Home,
         }
     }
@@ -144,7 +175,10 @@ impl Controller {
         let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
             let Some(message) = self.radio.accept(frame) else { continue };
-            if let RadioMessage::Beacon { pose, .. } = &message {
+            if let RadioMessage::Beacon { pose, role, .. } = &message {
+                if *role == Role::Scout && frame.sender != self.index {
+                    self.scout_heard = Some((*pose, now_s));
+                }
                 let i = usize::from(frame.sender);
                 if self.heard.len() <= i {
                     self.heard.resize(i + 1, None);
@@ -183,8 +217,14 @@ impl Controller {
                 }
                 match order {
                     DispatchOrder::Retrieve { cache, x_m, y_m }
-                        if matches!(self.task, Task::Wait | Task::Follow { .. }) =>
+                        if matches!(self.task, Task::Wait | Task::Follow { .. })
+                            || (self.role == Role::Retrieval && matches!(self.task, Task::Search { .. })) =>
                     {
+                        // A retrieval rover searching in the scout's stead fetches
+                        // what the lander sends it to (often the cache it just found).
+                        if self.role == Role::Retrieval {
+                            self.scouting = false;
+                        }
                         self.task = Task::Fetch { cache, x_m, y_m };
                     }
                     DispatchOrder::Follow { leader } if self.task == Task::Wait => {
@@ -195,7 +235,7 @@ impl Controller {
                         self.scouting = true;
                         self.events.push(EventKind::Takeover { task: "scout".to_owned() });
                         self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
-                        self.task = self.next_search(0);
+                        self.task = self.next_search(tick.sensors.pose, protocol::clock::tick_to_seconds(tick.tick));
                     }
                     DispatchOrder::GoHome
                         if matches!(self.task, Task::Wait | Task::Follow { .. } | Task::Search { .. }) =>
@@ -233,7 +273,7 @@ impl Controller {
                         self.send(&RadioMessage::Image { view, chunk: 0, chunks: 1, data });
                     }
                     if matches!(self.task, Task::Search { hint, .. } if hint == c) {
-                        self.task = self.next_search(0);
+                        self.task = self.next_search(s.pose, protocol::clock::tick_to_seconds(tick.tick));
                     }
                     return (DriveCommand::default(), ArmAction::DeployBeacon);
                 }
@@ -244,7 +284,7 @@ impl Controller {
                 let hint = *hint;
                 // A waypoint reached, or one the way to which stays stuck, is passed.
                 if let Some(&(x, y)) = route.get(*next) {
-                    let far = drive::distance(s.pose, x, y) >= ARRIVE_M;
+                    let far = drive::distance(s.pose, x, y) >= WAYPOINT_PASSED_M;
                     if !far || self.brain.stuck_s() > WAYPOINT_STUCK_S {
                         self.skipped += u32::from(far);
                         *next += 1;
@@ -254,7 +294,10 @@ impl Controller {
                     Some(&(x_m, y_m)) => Target::Waypoint { x_m, y_m },
                     None => {
                         // Searched the whole circle without a sighting: next site.
-                        self.task = self.next_search(hint + 1);
+                        if let Some(done) = self.searched.get_mut(hint) {
+                            *done = true;
+                        }
+                        self.task = self.next_search(s.pose, protocol::clock::tick_to_seconds(tick.tick));
                         Target::Stay
                     }
                 }
@@ -311,7 +354,8 @@ impl Controller {
             Task::Wait | Task::Done => Target::Stay,
         };
         let rocky = self.brief.as_ref().is_some_and(|b| b.crude.label(s.pose.x_m, s.pose.y_m) >= ROCKY_LABEL);
-        let (drive, decision) = self.brain.steer(&s, target, night, rocky);
+        let rough = self.brief.as_ref().map_or([0.0; 8], |b| drive::rough_ahead(&b.crude, s.pose, ROCKY_LABEL));
+        let (drive, decision) = self.brain.steer(&s, target, night, rocky, rough);
         if tick.tick.is_multiple_of(600) {
             tracing::debug!(
                 tick = tick.tick,
@@ -321,6 +365,9 @@ impl Controller {
                 battery = s.battery,
                 internal_c = s.internal_temp_c,
                 memberships = ?self.brain.memberships(),
+                rover = self.index,
+                stuck_s = self.brain.stuck_s(),
+                target = ?target,
                 "brain"
             );
         }
@@ -330,6 +377,7 @@ impl Controller {
             }
         }
         self.note_obstacle(&s);
+        self.route_view(&s);
         (drive, ArmAction::None)
     }
 
@@ -359,6 +407,25 @@ impl Controller {
         self.last_action = top;
     }
 
+    /// Paper §5: wavelet-compressed views of the route, one every
+    /// [`ROUTE_VIEW_M`] of odometry while scouting, at image priority (the
+    /// lowest class, so they never delay a beacon or an order).
+    fn route_view(&mut self, s: &protocol::wire::SensorFrame) {
+        if !self.scouting {
+            return;
+        }
+        let from = *self.route_view_from.get_or_insert(s.odometry);
+        if drive::distance(s.odometry, from.x_m, from.y_m) < ROUTE_VIEW_M {
+            return;
+        }
+        self.route_view_from = Some(s.odometry);
+        if let Some(data) = self.brain.compressed_view(SITE_VIEW_BYTES) {
+            let view = ROUTE_VIEW_FIRST.saturating_add(self.route_views);
+            self.route_views = self.route_views.saturating_add(1);
+            self.send(&RadioMessage::Image { view, chunk: 0, chunks: 1, data });
+        }
+    }
+
     fn record_cache(&mut self, s: protocol::wire::SensorFrame, cache: u8) {
         let m = self.brain.memberships();
         let top = (0..6).max_by(|&a, &b| m[a].total_cmp(&m[b])).and_then(map_action).unwrap_or(MapAction::Goal);
@@ -368,7 +435,7 @@ impl Controller {
 
     /// ALLIANCE: a waiting retrieval rover that has not heard the scout for
     /// too long takes over the search of the sites not yet reported.
-    fn consider_takeover(&mut self, tick: u64) {
+    fn consider_takeover(&mut self, tick: u64, pose: protocol::messages::Pose) {
         if self.role != Role::Retrieval || self.scouting || self.brief.is_none() {
             return;
         }
@@ -383,7 +450,7 @@ impl Controller {
             self.scouting = true;
             self.events.push(EventKind::Takeover { task: "scout".to_owned() });
             self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
-            self.task = self.next_search(0);
+            self.task = self.next_search(pose, now_s);
         }
     }
 
@@ -406,15 +473,20 @@ impl Participant for Controller {
         self.events.clear();
         if let Some(brief) = &tick.brief {
             self.reported = vec![false; brief.hints.len()];
+            self.searched = vec![false; brief.hints.len()];
             self.brief = Some(brief.clone());
-            self.task = if self.role == Role::Scout { self.next_search(0) } else { Task::Wait };
+            self.task = if self.role == Role::Scout {
+                self.next_search(tick.sensors.pose, protocol::clock::tick_to_seconds(tick.tick))
+            } else {
+                Task::Wait
+            };
         }
         self.handle_radio(tick);
         let night = self.brain.observe_daylight(tick.tick, tick.sensors.daylight);
         if !tick.sensors.daylight && self.brief.is_some() {
             return self.sleep(tick.tick);
         }
-        self.consider_takeover(tick.tick);
+        self.consider_takeover(tick.tick, tick.sensors.pose);
         self.brain.perceive(tick.images.as_ref());
         let (drive, arm) = self.decide(tick, night);
         // Looking goes on while a task is under way, resting or not: a rest
