@@ -71,6 +71,19 @@ impl Scratch {
         wait_output(child, Duration::from_secs(300))
     }
 
+    /// Runs the same mission as a real fleet (`<dir>/mp`) and in-process (`<dir>/ip`), each to a
+    /// successful end, and returns both `events.jsonl`, multi-process first.
+    pub fn run_in_both_layouts(&mut self, args: &[&str]) -> (String, String) {
+        let out = self.run("mp", args);
+        assert!(out.status.success(), "{}", text(&out));
+        let mut ip_args = args.to_vec();
+        ip_args.push("--in-process");
+        let out = self.run("ip", &ip_args);
+        assert!(out.status.success(), "{}", text(&out));
+        let log = |sub: &str| std::fs::read_to_string(self.path(sub).join("events.jsonl")).expect("events.jsonl");
+        (log("mp"), log("ip"))
+    }
+
     /// Starts `bismarc run` and leaves it running; the scratch kills it on drop.
     pub fn start(&mut self, sub: &str, args: &[&str]) -> u32 {
         let child = bismarc()

@@ -9,14 +9,7 @@ fn a_killed_scout_dies_at_the_same_tick_in_both_layouts() {
     let config = ci_config();
     let config = config.to_str().expect("utf-8");
     let args = ["--config", config, "--kill", "scout@90s", "--max-sim-time", "20min"];
-    let out = s.run("mp", &args);
-    assert!(out.status.success(), "{}", text(&out));
-    let mut ip_args = args.to_vec();
-    ip_args.push("--in-process");
-    let out = s.run("ip", &ip_args);
-    assert!(out.status.success(), "{}", text(&out));
-    let mp = std::fs::read_to_string(s.path("mp").join("events.jsonl")).expect("log");
-    let ip = std::fs::read_to_string(s.path("ip").join("events.jsonl")).expect("log");
+    let (mp, ip) = s.run_in_both_layouts(&args);
     assert!(mp == ip, "the kill must fall on the same tick in both layouts");
     let died = mp
         .lines()

@@ -31,14 +31,7 @@ fn a_killed_scout_is_restarted_from_its_checkpoint_in_both_layouts() {
     let mut s = Scratch::new("restart");
     let config = config_with_policy(&s, "restart");
     let args = ["--config", config.to_str().expect("utf-8"), "--kill", "scout@90s", "--max-sim-time", "20min"];
-    let out = s.run("mp", &args);
-    assert!(out.status.success(), "{}", text(&out));
-    let mut ip_args = args.to_vec();
-    ip_args.push("--in-process");
-    let out = s.run("ip", &ip_args);
-    assert!(out.status.success(), "{}", text(&out));
-    let mp = std::fs::read(s.path("mp").join("events.jsonl")).expect("log");
-    let ip = std::fs::read(s.path("ip").join("events.jsonl")).expect("log");
+    let (mp, ip) = s.run_in_both_layouts(&args);
     assert!(mp == ip, "the restart falls on the same tick, from the same checkpoint, in both layouts");
 
     let log = events(&s.path("mp").join("events.jsonl"));

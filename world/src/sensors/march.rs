@@ -427,32 +427,29 @@ pub(super) fn copy_open(columns: &Columns, source: &[u8], image: &mut Image<'_>)
     }
 }
 
-/// The largest of some floats, ignoring NaN (−∞ for none), in eight independent running
-/// maxima over eight-value chunks (two vector `maxps` a chunk): one long chain of dependent
-/// `maxss` would stall on its latency.
+/// The largest of some floats, ignoring NaN (−∞ for none).
 pub(super) fn max_by_lanes(values: &[f32]) -> f32 {
-    let mut lanes = [f32::NEG_INFINITY; 8];
-    let chunks = values.chunks_exact(8);
-    let rest = chunks.remainder();
-    for chunk in chunks {
-        for (lane, &v) in lanes.iter_mut().zip(chunk) {
-            *lane = max(*lane, v);
-        }
-    }
-    rest.iter().chain(&lanes).fold(f32::NEG_INFINITY, |a, &b| max(a, b))
+    fold_by_lanes(values, f32::NEG_INFINITY, max)
 }
 
-/// The smallest of some floats, ignoring NaN (+∞ for none), as [`max_by_lanes`].
+/// The smallest of some floats, ignoring NaN (+∞ for none).
 fn min_by_lanes(values: &[f32]) -> f32 {
-    let mut lanes = [f32::INFINITY; 8];
+    fold_by_lanes(values, f32::INFINITY, min)
+}
+
+/// `op` (min or max) over some floats in eight independent running results over eight-value
+/// chunks (two vector operations a chunk): one long chain of dependent scalar ones would stall
+/// on its latency.
+fn fold_by_lanes(values: &[f32], init: f32, op: fn(f32, f32) -> f32) -> f32 {
+    let mut lanes = [init; 8];
     let chunks = values.chunks_exact(8);
     let rest = chunks.remainder();
     for chunk in chunks {
         for (lane, &v) in lanes.iter_mut().zip(chunk) {
-            *lane = min(*lane, v);
+            *lane = op(*lane, v);
         }
     }
-    rest.iter().chain(&lanes).fold(f32::INFINITY, |a, &b| min(a, b))
+    rest.iter().chain(&lanes).fold(init, |a, &b| op(a, b))
 }
 
 /// The larger of two floats, `a` if `b` is NaN (one `maxss`, unlike `f32::max`).
