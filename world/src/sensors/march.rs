@@ -203,18 +203,31 @@ impl Image<'_> {
     /// Draws an object in column u from its top down to `ybuf`; returns its first row.
     fn draw_object(&mut self, u: usize, hit: &Hit, ybuf: i32) -> i32 {
         let top = first_row(hit.top_row).max(0);
-        // The top face's shade above the face row, then the side's straight line from its face
-        // row to its base row, held below it (one division an object, not one a pixel).
+        let bottom = ybuf.max(top);
+        // Three runs of rows: the top face's shade down to the face row, the side's straight line
+        // from its face row to its base row, and the base shade held below it. Each run is a
+        // strided store with at most one add a pixel: no branch, division or clamp per pixel.
+        let face = first_row(hit.face_row).clamp(top, bottom);
         let span = hit.base_row - hit.face_row;
-        let per_row = if span > 0.0 { 1.0 / span } else { 0.0 };
-        let (side, rise) = (hit.side_shade, hit.base_shade - hit.side_shade);
-        let mut at = top.max(0) as usize * self.width + u;
-        for r in top..ybuf {
-            let centre = r as f32 + 0.5;
-            let w = if span > 0.0 { min((centre - hit.face_row) * per_row, 1.0) } else { 1.0 };
-            let shade = if centre < hit.face_row { hit.top_shade } else { side + rise * w };
-            self.pixels[at] = shade as u8;
-            at += self.width;
+        let base = if span > 0.0 { first_row(hit.base_row).clamp(face, bottom) } else { face };
+        let width = self.width;
+        let mut at = top as usize * width + u;
+        for _ in top..face {
+            self.pixels[at] = hit.top_shade as u8;
+            at += width;
+        }
+        if base > face {
+            let per_row = (hit.base_shade - hit.side_shade) / span;
+            let mut shade = hit.side_shade + per_row * (face as f32 + 0.5 - hit.face_row);
+            for _ in face..base {
+                self.pixels[at] = shade as u8;
+                shade += per_row;
+                at += width;
+            }
+        }
+        for _ in base..bottom {
+            self.pixels[at] = hit.base_shade as u8;
+            at += width;
         }
         top
     }

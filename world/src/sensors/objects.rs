@@ -6,7 +6,7 @@
 
 use super::camera::{CameraModel, ViewPose};
 use super::scene::{Scene, SceneObject};
-use super::shapes::{self, Basis, Hit, Optics, Placed, Ray, Shape, MIN_DEPTH_M};
+use super::shapes::{self, Basis, Hit, Optics, Placed, Rays, Shape, LANES, MIN_DEPTH_M};
 
 /// An object in view, with the centre-camera columns it may cover (widened by the stereo shift).
 #[derive(Clone, Copy, Debug)]
@@ -90,7 +90,7 @@ impl ObjectIndex {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn hits(
         &mut self,
-        rays: &[Ray],
+        rays: &Rays,
         offset_m: f32,
         basis: &Basis,
         optics: &Optics,
@@ -111,12 +111,22 @@ impl ObjectIndex {
             let first = if lo > 0.0 { (lo as usize).max(o.first_column) } else { o.first_column };
             let last = if hi > 0.0 { hi as usize + usize::from(((hi as usize) as f32) < hi) } else { 0 };
             let last = last.min(o.last_column);
-            for (u, ray) in rays.iter().enumerate().take(last + 1).skip(first) {
-                if let Some(hit) = shapes::hit_ray(&o.placed, offset_m, ray, basis, optics)
-                    .filter(|h| h.depth_m > after_m && h.depth_m <= up_to_m)
-                {
+            let mut keep = |u: usize, hit: Option<Hit>| {
+                if let Some(hit) = hit.filter(|h| h.depth_m > after_m && h.depth_m <= up_to_m) {
                     self.unsorted.push((u, hit));
                     hit_ends[u] += 1;
+                }
+            };
+            if o.placed.shape == Shape::Dome {
+                for u0 in (first..=last).step_by(LANES) {
+                    let lanes = shapes::dome_lanes(&o.placed, offset_m, &rays.lanes(u0), optics);
+                    for i in 0..LANES.min(last + 1 - u0) {
+                        keep(u0 + i, lanes.hit(i));
+                    }
+                }
+            } else {
+                for u in first..=last {
+                    keep(u, shapes::hit_ray(&o.placed, offset_m, &rays.ray(u), basis, optics));
                 }
             }
         }
@@ -200,6 +210,7 @@ fn column_span(model: &CameraModel, f: f64, lateral: f64, depth: f64, reach: f64
 mod tests {
     use super::*;
     use crate::sensors::scene::{FlatScene, ObjectKind};
+    use crate::sensors::shapes::Ray;
 
     fn rock(x_m: f64, y_m: f64) -> SceneObject {
         SceneObject { x_m, y_m, radius_m: 0.2, height_m: 0.2, shade: 90, kind: ObjectKind::Rock }
@@ -232,6 +243,7 @@ mod tests {
         let optics = Optics { focal_px: model.focal_px() as f32, horizon_row: 50.0, haze_half_m: 40.0 };
         let (mut hits, mut ends) = (Vec::new(), vec![0; model.width]);
         let rays: Vec<Ray> = (0..model.width).map(|u| Ray::new((u as f32 + 0.5 - 128.0) / optics.focal_px)).collect();
+        let rays = Rays::new(&rays);
         let all = (f32::NEG_INFINITY, f32::INFINITY);
         index.hits(&rays, 0.0, &Basis::from_heading(0.0), &optics, all, &mut hits, &mut ends);
         assert_eq!(ends[0], 0, "nothing in the first column");

@@ -27,13 +27,16 @@
 //! the far objects' cuts are done once instead of twice.
 //!
 //! Cost: the scene is asked for [`Renderer::ground_samples_per_frame`] ground
-//! points per frame (about 5,800 for the stereo pair in 42 rings), one
-//! [`Scene::ground_line`] call per ring. Rings are 12 % apart close by (7 px
-//! of flat ground at the bottom row, 1–2 px from 1 m on; 8 % cost a quarter
-//! more for texture the 1 m render grid does not have), and sparser where
-//! flat ground moves less than a row between rings or the disparity is a
-//! fraction of a pixel; close rings sample a point every 6 cm of ground, far
-//! rings every other column.
+//! points per frame (about 3,900 for the stereo pair in 29 rings), one
+//! [`Scene::ground_line`] call per ring. Rings are 17 % apart close by (12 px
+//! of flat ground at the bottom row, 3 px at 1 m, 1 px from 3 m on), and
+//! sparser where flat ground moves less than a row between rings or the
+//! disparity is a fraction of a pixel; close rings sample a point every 6 cm
+//! of ground, far rings every other column. The ground's relief and texture
+//! come from the 1 m render grid: rings 12 % or 8 % apart drew the same
+//! pictures (no visible difference at the `bismarc view` poses) for a fifth
+//! and a half more time; what closer rings do draw better is a sharp shade
+//! edge (a rocky patch's border), which rings blend over their gap.
 
 use super::camera::{CameraModel, ViewPose};
 use super::march::{
@@ -42,13 +45,13 @@ use super::march::{
 };
 use super::objects::ObjectIndex;
 use super::scene::Scene;
-use super::shapes::{Basis, Hit, Optics, Ray};
+use super::shapes::{Basis, Hit, Optics, Ray, Rays};
 
 /// Ring spacing: each ring is (1 + this / f) times as far as the previous
-/// one, within 2.5–12 % (12 % for the stereo pair, 2.5 % for the long goal
+/// one, within 2.5–17 % (17 % for the stereo pair, 2.75 % for the long goal
 /// camera), so relief of slope s moves about s × this many rows from ring to
-/// ring (up to 9 s for the goal camera, whose work is objects).
-const RING_SPACING_PX: f64 = 7.0;
+/// ring.
+const RING_SPACING_PX: f64 = 10.0;
 /// Ground detail worth sampling laterally, metres: closer rings sample every few columns.
 /// The ground's shading varies over the 1 m render grid (its texture bands are tens of
 /// centimetres wide), so 6 cm loses nothing a 2 cm spacing showed.
@@ -95,7 +98,7 @@ pub struct Renderer {
     cache_columns: usize,
     rings: Vec<Ring>,
     /// Per image column: its ray, t = (u + 0.5 − W/2) / f lateral over depth.
-    rays: Vec<Ray>,
+    rays: Rays,
     /// Per ring and cache column: screen row of the ground, and its lit shade.
     rows: Vec<f32>,
     shades: Vec<f32>,
@@ -140,7 +143,7 @@ impl Renderer {
         let below_horizon = (model.height as f64 - model.horizon_row(0.0)).max(1.0);
         // 0.8 of the nearest flat ground the bottom row sees: some margin for ground rising ahead.
         let first_depth = (0.8 * model.mount_height_m * focal_px / below_horizon).max(0.05);
-        let spacing = (RING_SPACING_PX / focal_px).clamp(0.025, 0.12);
+        let spacing = (RING_SPACING_PX / focal_px).clamp(0.025, 0.17);
         let margin = (0.5 * model.baseline_m * focal_px / first_depth).ceil() as usize + 2;
         let mut rings = Vec::new();
         let mut depth_m = first_depth;
@@ -182,14 +185,15 @@ impl Renderer {
             rings.len()
         };
         let half_width = model.width as f64 / 2.0;
-        let rays = (0..model.width).map(|u| Ray::new(((u as f64 + 0.5 - half_width) / focal_px) as f32)).collect();
+        let rays: Vec<Ray> =
+            (0..model.width).map(|u| Ray::new(((u as f64 + 0.5 - half_width) / focal_px) as f32)).collect();
         let n = rings.len();
         Self {
             model,
             focal_px,
             margin,
             cache_columns,
-            rays,
+            rays: Rays::new(&rays),
             rows: vec![0.0; n * cache_columns],
             shades: vec![0.0; n * cache_columns],
             ring_heights: vec![0.0; cache_columns],
@@ -313,10 +317,14 @@ impl Renderer {
                     let j = first + i * stride;
                     (heights[j], rows[j], shades[j]) = sample(line_heights[i], line_shades[i], behind[j]);
                 }
-                for j in (first..ring.last_column).step_by(stride) {
-                    interpolate(&mut heights[j..=j + stride]);
-                    interpolate(&mut rows[j..=j + stride]);
-                    interpolate(&mut shades[j..=j + stride]);
+                let span = first..=ring.last_column;
+                for values in [&mut heights[span.clone()], &mut rows[span.clone()], &mut shades[span.clone()]] {
+                    match stride {
+                        2 => interpolate::<2>(values),
+                        4 => interpolate::<4>(values),
+                        8 => interpolate::<8>(values),
+                        _ => unreachable!("ring strides are 1, 2, 4 or 8"),
+                    }
                 }
             }
             let highest = max_by_lanes(&heights[first..=ring.last_column]);
@@ -436,13 +444,17 @@ impl Renderer {
     }
 }
 
-/// Replaces the inside of `values` by the straight line between its ends.
-fn interpolate(values: &mut [f32]) {
-    let n = values.len() - 1;
-    let (first, last) = (values[0], values[n]);
-    let per = (last - first) / n as f32;
-    for (i, v) in values[1..n].iter_mut().enumerate() {
-        *v = first + per * (i + 1) as f32;
+/// Fills in `values` (every `S`-th one sampled, from the first to the last) by straight lines
+/// between the samples. `S` a constant: each run is one short vector expression, where a run of
+/// unknown length was a loop too short to vectorize.
+fn interpolate<const S: usize>(values: &mut [f32]) {
+    let fractions: [f32; S] = std::array::from_fn(|i| i as f32 / S as f32);
+    for j in (0..values.len() - 1).step_by(S) {
+        let (a, b) = (values[j], values[j + S]);
+        let run: &mut [f32; S] = (&mut values[j..j + S]).try_into().expect("a run");
+        for (v, &f) in run.iter_mut().zip(&fractions) {
+            *v = a + (b - a) * f;
+        }
     }
 }
 

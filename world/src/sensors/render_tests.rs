@@ -127,8 +127,14 @@ fn the_horizon_and_a_ground_edge_sit_where_pitch_and_mount_height_put_them() {
         let horizon = model.horizon_row(0.0);
         for distance_m in [1.0, 3.0] {
             let scene = Edge { edge_y_m: Y0 + distance_m };
-            let out = stereo(&mut Renderer::new(model), &scene, 0.0);
+            let mut renderer = Renderer::new(model);
+            let out = stereo(&mut renderer, &scene, 0.0);
             let edge_row = model.row_of(-mount_height_m, distance_m, 0.0);
+            // The ground's shade is a straight line from ring to ring, so a sharp edge between two
+            // rings shows as a ramp over their rows: it is found within half that gap (or a row).
+            let beyond = renderer.rings.iter().position(|r| r.depth_m > distance_m).expect("a ring beyond");
+            let ring_row = |k: usize| model.row_of(-mount_height_m, renderer.rings[k].depth_m, 0.0);
+            let tolerance = (0.5 * (ring_row(beyond - 1) - ring_row(beyond)) + 0.5).max(1.0);
             // Top to bottom: sky (bright), dark far ground, then the light near ground.
             let first_ground = |column| (0..model.height).find(|&r| pixel(&out, &model, r, column) < 140);
             for column in [0, 10, 128, 200, 255] {
@@ -139,7 +145,10 @@ fn the_horizon_and_a_ground_edge_sit_where_pitch_and_mount_height_put_them() {
             let first_light = (first_ground(centre).expect("ground")..model.height)
                 .find(|&r| pixel(&out, &model, r, centre) > 150)
                 .expect("near ground");
-            assert!((first_light as f64 - edge_row).abs() <= 1.0, "edge {first_light} vs {edge_row}");
+            assert!(
+                (first_light as f64 - edge_row).abs() <= tolerance,
+                "edge {first_light} vs {edge_row} (within {tolerance:.2} rows)"
+            );
         }
     }
 }

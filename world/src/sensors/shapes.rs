@@ -4,6 +4,7 @@
 //! forward depth Z, heights relative to the optical centre; a column is the
 //! ray X = t·Z.
 
+use super::march::{max, min};
 use super::scene::{ObjectKind, SceneObject};
 
 /// Nearest depth an object can be drawn at; a camera inside a footprint sees nothing of it.
@@ -131,6 +132,49 @@ impl Ray {
     }
 }
 
+/// Rays cut together as one vector: eight floats, an AVX register.
+pub(super) const LANES: usize = 8;
+
+/// Every image column's [`Ray`], as one array per factor, padded with [`LANES`] copies of the
+/// last ray so that [`LANES`] columns from any column on can be read at once.
+#[derive(Debug)]
+pub(super) struct Rays {
+    t: Vec<f32>,
+    inv_a2: Vec<f32>,
+    inv_len: Vec<f32>,
+}
+
+impl Rays {
+    pub(super) fn new(rays: &[Ray]) -> Self {
+        let last = rays.last().copied().unwrap_or_default();
+        let padded = || rays.iter().copied().chain(std::iter::repeat_n(last, LANES));
+        Self {
+            t: padded().map(|r| r.t).collect(),
+            inv_a2: padded().map(|r| r.inv_a2).collect(),
+            inv_len: padded().map(|r| r.inv_len).collect(),
+        }
+    }
+
+    pub(super) fn ray(&self, u: usize) -> Ray {
+        Ray { t: self.t[u], inv_a2: self.inv_a2[u], inv_len: self.inv_len[u] }
+    }
+
+    /// The rays of columns `u0..u0 + LANES`.
+    pub(super) fn lanes(&self, u0: usize) -> RayLanes<'_, LANES> {
+        fn at(v: &[f32], u0: usize) -> &[f32; LANES] {
+            v[u0..u0 + LANES].try_into().expect("padded rays")
+        }
+        RayLanes { t: at(&self.t, u0), inv_a2: at(&self.inv_a2, u0), inv_len: at(&self.inv_len, u0) }
+    }
+}
+
+/// `N` rays' factors, lane by lane.
+pub(super) struct RayLanes<'a, const N: usize> {
+    t: &'a [f32; N],
+    inv_a2: &'a [f32; N],
+    inv_len: &'a [f32; N],
+}
+
 /// Where the column X = t·Z of a camera `offset_m` to the right of the pair's
 /// centre meets `object`, if it does.
 #[cfg(test)]
@@ -140,22 +184,19 @@ pub(super) fn hit(object: &Placed, offset_m: f32, t: f32, basis: &Basis, optics:
 
 /// [`hit`] for a prepared ray.
 pub(super) fn hit_ray(object: &Placed, offset_m: f32, ray: &Ray, basis: &Basis, optics: &Optics) -> Option<Hit> {
+    let lanes = RayLanes { t: &[ray.t], inv_a2: &[ray.inv_a2], inv_len: &[ray.inv_len] };
     let x = object.lateral_m - offset_m;
-    let z = object.depth_m;
-    let r = object.radius_m;
-    let t = ray.t;
     // Entry and exit depths, and how squarely the surface faces the column (0–1).
     let (z_in, z_out, facing) = match object.shape {
-        Shape::Dome | Shape::Column => {
-            let b = t * x + z;
-            let disc = b * b - (1.0 + t * t) * (x * x + z * z - r * r);
-            if disc <= 0.0 {
+        Shape::Dome => return dome_lanes(object, offset_m, &lanes, optics).hit(0),
+        Shape::Column => {
+            let entry = circle_entry(object, x, &lanes);
+            if !entry.valid[0] {
                 return None;
             }
-            let sq = disc.sqrt();
-            ((b - sq) * ray.inv_a2, (b + sq) * ray.inv_a2, (sq * ray.inv_len * object.inv_radius).min(1.0))
+            (entry.z_in[0], entry.z_out[0], entry.facing[0])
         }
-        Shape::Block => block_entry(x, z, r, t, basis)?,
+        Shape::Block => block_entry(x, object.depth_m, object.radius_m, ray.t, basis)?,
     };
     if z_in <= MIN_DEPTH_M {
         return None;
@@ -165,41 +206,100 @@ pub(super) fn hit_ray(object: &Placed, offset_m: f32, ray: &Ray, basis: &Basis, 
     let haze = optics.haze(z_in);
     let light = object.shade * haze * (0.55 + 0.45 * facing);
     let base_row = optics.horizon_row + optics.focal_px * e * inv_z;
-    match object.shape {
-        Shape::Dome => {
-            // The column's slice of the dome is half an ellipse in (Z, height):
-            // centre zc, semi-axes a (along Z) and b (up). The top of its image
-            // is the tangent from the optical centre, slope m = rise / depth.
-            let zc = 0.5 * (z_in + z_out);
-            let a = 0.5 * (z_out - z_in);
-            let b = object.height_m * facing;
-            let d = (a * a * e * e + b * b * zc * zc - a * a * b * b).max(0.0);
-            let m = (-zc * e + d.sqrt()) / (zc * zc - a * a);
-            let top_row = optics.horizon_row - optics.focal_px * m;
-            Some(Hit {
-                depth_m: z_in,
-                top_row,
-                face_row: top_row,
-                base_row,
-                top_shade: light,
-                side_shade: light * 1.1,
-                base_shade: light * 0.7,
-            })
-        }
-        Shape::Column | Shape::Block => {
-            let top_rise = object.height_m - e;
-            let top_row = optics.row(top_rise, if top_rise < 0.0 { z_out } else { z_in });
-            Some(Hit {
-                depth_m: z_in,
-                top_row,
-                face_row: optics.horizon_row - optics.focal_px * top_rise * inv_z,
-                base_row,
-                top_shade: (object.shade * haze * 1.15).min(255.0),
-                side_shade: light,
-                base_shade: light * 0.85,
-            })
-        }
+    let top_rise = object.height_m - e;
+    let top_row = optics.row(top_rise, if top_rise < 0.0 { z_out } else { z_in });
+    Some(Hit {
+        depth_m: z_in,
+        top_row,
+        face_row: optics.horizon_row - optics.focal_px * top_rise * inv_z,
+        base_row,
+        top_shade: (object.shade * haze * 1.15).min(255.0),
+        side_shade: light,
+        base_shade: light * 0.85,
+    })
+}
+
+/// Where `N` columns enter and leave an upright circle (dome or column), lane by lane.
+struct CircleEntry<const N: usize> {
+    /// The column cuts the circle, entering beyond [`MIN_DEPTH_M`].
+    valid: [bool; N],
+    z_in: [f32; N],
+    z_out: [f32; N],
+    /// How squarely the surface faces the column at the entry (0–1).
+    facing: [f32; N],
+}
+
+/// The columns' entries into the circle of `object` at lateral `x` (from the camera).
+#[allow(clippy::needless_bitwise_bool, reason = "a lane mask is a vector and, not a branch per lane")]
+fn circle_entry<const N: usize>(object: &Placed, x: f32, rays: &RayLanes<'_, N>) -> CircleEntry<N> {
+    let (z, r) = (object.depth_m, object.radius_m);
+    let mut entry = CircleEntry { valid: [false; N], z_in: [0.0; N], z_out: [0.0; N], facing: [0.0; N] };
+    for i in 0..N {
+        let t = rays.t[i];
+        let b = t * x + z;
+        let disc = b * b - (1.0 + t * t) * (x * x + z * z - r * r);
+        // NaN where the column misses: those lanes are not valid.
+        let sq = disc.sqrt();
+        entry.z_in[i] = (b - sq) * rays.inv_a2[i];
+        entry.z_out[i] = (b + sq) * rays.inv_a2[i];
+        entry.facing[i] = min(sq * rays.inv_len[i] * object.inv_radius, 1.0);
+        entry.valid[i] = (disc > 0.0) & (entry.z_in[i] > MIN_DEPTH_M);
     }
+    entry
+}
+
+/// `N` columns' cuts of one dome, lane by lane: where valid, the hit is (depth, top row, base row,
+/// light) and the dome shows its side from its top row down.
+pub(super) struct DomeLanes<const N: usize> {
+    valid: [bool; N],
+    depth_m: [f32; N],
+    top_row: [f32; N],
+    base_row: [f32; N],
+    light: [f32; N],
+}
+
+impl<const N: usize> DomeLanes<N> {
+    pub(super) fn hit(&self, i: usize) -> Option<Hit> {
+        self.valid[i].then(|| Hit {
+            depth_m: self.depth_m[i],
+            top_row: self.top_row[i],
+            face_row: self.top_row[i],
+            base_row: self.base_row[i],
+            top_shade: self.light[i],
+            side_shade: self.light[i] * 1.1,
+            base_shade: self.light[i] * 0.7,
+        })
+    }
+}
+
+/// Where `N` neighbouring columns of a camera `offset_m` to the right of the pair's centre meet a
+/// dome (rocks: most objects), all lanes at once. `N` a constant and no branch: the lanes are one
+/// vector's, square roots and divisions included, where a column at a time was scalar.
+pub(super) fn dome_lanes<const N: usize>(
+    object: &Placed,
+    offset_m: f32,
+    rays: &RayLanes<'_, N>,
+    optics: &Optics,
+) -> DomeLanes<N> {
+    let entry = circle_entry(object, object.lateral_m - offset_m, rays);
+    let e = object.rise_m;
+    let mut lanes =
+        DomeLanes { valid: entry.valid, depth_m: entry.z_in, top_row: [0.0; N], base_row: [0.0; N], light: [0.0; N] };
+    for i in 0..N {
+        let (z_in, z_out, facing) = (entry.z_in[i], entry.z_out[i], entry.facing[i]);
+        lanes.light[i] = object.shade * optics.haze(z_in) * (0.55 + 0.45 * facing);
+        lanes.base_row[i] = optics.horizon_row + optics.focal_px * e * (1.0 / z_in);
+        // The column's slice of the dome is half an ellipse in (Z, height):
+        // centre zc, semi-axes a (along Z) and b (up). The top of its image
+        // is the tangent from the optical centre, slope m = rise / depth.
+        let zc = 0.5 * (z_in + z_out);
+        let a = 0.5 * (z_out - z_in);
+        let b = object.height_m * facing;
+        let d = max(a * a * e * e + b * b * zc * zc - a * a * b * b, 0.0);
+        let m = (-zc * e + d.sqrt()) / (zc * zc - a * a);
+        lanes.top_row[i] = optics.horizon_row - optics.focal_px * m;
+    }
+    lanes
 }
 
 /// Slab test of the column against a box aligned with the zone axes: entry
