@@ -8,10 +8,15 @@
 //! right-field occluded → turn left, total occlusion → back up, centered
 //! obstacle → pick either direction, cache in view → stop (goal).
 //!
-//! Run time: the weights are one contiguous `f32` block (nodes × dim); a
-//! recall is one pass over it, dot products with eight accumulators that
-//! the compiler vectorises, ‖x − w‖² = ‖x‖² + ‖w‖² − 2·x·w with ‖w‖² kept.
-//! It allocates nothing. Training lives with the CLI (`bismarc train`).
+//! Run time: the weights are kept as the model file holds them, one byte a
+//! weight with a scale per node (w = scale·q), in one contiguous block
+//! (nodes × dim); a recall is one pass over it, dot products with eight
+//! accumulators that the compiler vectorises, ‖x − w‖² = ‖x‖² + ‖w‖² −
+//! 2·scale·x·q with ‖w‖² kept. Why bytes: a recall reads every weight, so
+//! its cost is the block's size; as bytes it is a quarter of `f32` weights
+//! (4 MB instead of 16 for the default 96 nodes), which is also a quarter of
+//! the rover's biggest allocation. It allocates nothing. Training (in `f32`)
+//! lives with the CLI (`bismarc train`).
 
 /// The six actions, in the order of [`Action::ALL`] and of a recall's memberships.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -64,30 +69,58 @@ impl Action {
 /// Most nodes a map holds (a recall keeps its distances on the stack).
 pub const MAX_NODES: usize = 256;
 
-/// A labelled fuzzy map: `nodes` prototypes of `dim` values each.
+/// A labelled fuzzy map: `nodes` prototypes of `dim` values each, quantised.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fsofm {
     dim: usize,
     classes: Vec<Action>,
-    weights: Vec<f32>,
+    /// Node j's weights are `scales[j] · codes[j·dim + i]`.
+    scales: Vec<f32>,
+    codes: Vec<u8>,
     norms: Vec<f32>,
     fuzzifier: f32,
 }
 
 impl Fsofm {
     /// A map from its node classes and weights (`classes.len()` × `dim`, row
-    /// by row); `None` when the sizes disagree, there are no or too many
-    /// nodes, or the fuzzifier is not above 1.
-    pub fn new(dim: usize, classes: Vec<Action>, weights: Vec<f32>, fuzzifier: f32) -> Option<Self> {
+    /// by row, negative ones taken as 0), quantised to a byte a weight with a
+    /// scale per node (the node's largest weight is 255); `None` when the
+    /// sizes disagree, there are no or too many nodes, or the fuzzifier is not above 1.
+    pub fn new(dim: usize, classes: Vec<Action>, weights: &[f32], fuzzifier: f32) -> Option<Self> {
+        if dim == 0 || weights.len() != classes.len() * dim {
+            return None;
+        }
+        let mut scales = Vec::with_capacity(classes.len());
+        let mut codes = Vec::with_capacity(weights.len());
+        for w in weights.chunks_exact(dim) {
+            let max = w.iter().copied().fold(0f32, f32::max);
+            let scale = if max > 0.0 { max / 255.0 } else { 1.0 };
+            scales.push(scale);
+            codes.extend(w.iter().map(|&v| (v.max(0.0) / scale).round().min(255.0) as u8));
+        }
+        Self::from_codes(dim, classes, scales, codes, fuzzifier)
+    }
+
+    /// A map from quantised nodes (as the model file holds them); `None` as for [`Self::new`],
+    /// or when a scale is not finite and positive.
+    pub fn from_codes(
+        dim: usize,
+        classes: Vec<Action>,
+        scales: Vec<f32>,
+        codes: Vec<u8>,
+        fuzzifier: f32,
+    ) -> Option<Self> {
         let ok = dim > 0
             && !classes.is_empty()
             && classes.len() <= MAX_NODES
-            && weights.len() == classes.len() * dim
+            && scales.len() == classes.len()
+            && codes.len() == classes.len() * dim
+            && scales.iter().all(|s| s.is_finite() && *s > 0.0)
             && fuzzifier > 1.0
             && fuzzifier.is_finite();
         ok.then(|| {
-            let norms = weights.chunks_exact(dim).map(|w| dot(w, w)).collect();
-            Self { dim, classes, weights, norms, fuzzifier }
+            let norms = codes.chunks_exact(dim).zip(&scales).map(|(q, &s)| s * s * dot_codes(q, q)).collect();
+            Self { dim, classes, scales, codes, norms, fuzzifier }
         })
     }
 
@@ -103,8 +136,9 @@ impl Fsofm {
         &self.classes
     }
 
-    pub fn weights(&self) -> &[f32] {
-        &self.weights
+    /// Node j: its class, its scale and its quantised weights.
+    pub fn node(&self, j: usize) -> (Action, f32, &[u8]) {
+        (self.classes[j], self.scales[j], &self.codes[j * self.dim..(j + 1) * self.dim])
     }
 
     pub fn fuzzifier(&self) -> f32 {
@@ -113,14 +147,15 @@ impl Fsofm {
 
     /// Bytes of weights one recall reads.
     pub fn weight_bytes(&self) -> usize {
-        self.weights.len() * std::mem::size_of::<f32>()
+        self.codes.len()
     }
 
     /// Squared distances from `vector` to every node, into `out[..node_count]`.
     pub fn distances(&self, vector: &[f32], out: &mut [f32]) {
         let xx = dot(vector, vector);
-        for ((d, w), &ww) in out.iter_mut().zip(self.weights.chunks_exact(self.dim)).zip(&self.norms) {
-            *d = (xx + ww - 2.0 * dot(vector, w)).max(0.0);
+        let nodes = self.codes.chunks_exact(self.dim).zip(&self.scales).zip(&self.norms);
+        for (d, ((q, &scale), &ww)) in out.iter_mut().zip(nodes) {
+            *d = (xx + ww - 2.0 * scale * dot_bytes(vector, q)).max(0.0);
         }
     }
 
@@ -190,6 +225,24 @@ pub fn dot(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// [`dot`] of floats with bytes (the bytes widened lane by lane).
+fn dot_bytes(a: &[f32], b: &[u8]) -> f32 {
+    let mut acc = [0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca.remainder().iter().zip(cb.remainder()).map(|(x, &y)| x * f32::from(y)).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * f32::from(y[k]);
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+/// Σ q², exactly (in integers: at most 65,025 a term).
+fn dot_codes(a: &[u8], b: &[u8]) -> f32 {
+    a.iter().zip(b).map(|(&x, &y)| u64::from(x) * u64::from(y)).sum::<u64>() as f32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,7 +250,7 @@ mod tests {
     fn two_class_map() -> Fsofm {
         let classes = vec![Action::Forward, Action::Forward, Action::Goal];
         let weights = vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0];
-        Fsofm::new(3, classes, weights, 2.0).unwrap()
+        Fsofm::new(3, classes, &weights, 2.0).unwrap()
     }
 
     #[test]
@@ -216,8 +269,9 @@ mod tests {
 
     #[test]
     fn bad_shapes_are_refused_and_a_wrong_length_vector_gets_uniform_memberships() {
-        assert!(Fsofm::new(3, vec![Action::Goal], vec![0.0; 4], 2.0).is_none());
-        assert!(Fsofm::new(3, vec![Action::Goal], vec![0.0; 3], 1.0).is_none());
+        assert!(Fsofm::new(3, vec![Action::Goal], &[0.0; 4], 2.0).is_none());
+        assert!(Fsofm::new(3, vec![Action::Goal], &[0.0; 3], 1.0).is_none());
+        assert!(Fsofm::from_codes(3, vec![Action::Goal], vec![0.0], vec![1; 3], 2.0).is_none(), "zero scale");
         assert_eq!(two_class_map().recall(&[1.0]), [1.0 / 6.0; 6]);
     }
 
@@ -227,6 +281,9 @@ mod tests {
         let b: Vec<f32> = (0..37).map(|i| 1.0 - i as f32 * 0.1).collect();
         let plain: f32 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
         assert!((dot(&a, &b) - plain).abs() < 1e-3);
+        let q: Vec<u8> = (0..37).map(|i| (i * 7 % 256) as u8).collect();
+        let plain: f32 = a.iter().zip(&q).map(|(x, &y)| x * f32::from(y)).sum();
+        assert!((dot_bytes(&a, &q) - plain).abs() < 1e-2 * plain.abs(), "{} vs {plain}", dot_bytes(&a, &q));
         assert_eq!(Action::from_index(3), Some(Action::BackUp));
         assert_eq!(Action::ALL.map(Action::index), [0, 1, 2, 3, 4, 5]);
     }

@@ -7,7 +7,7 @@
 //! (weight = q · scale). Weights are clamped to ≥ 0 after training (the
 //! vector holds |detail|), so unsigned bytes with a per-node scale keep them
 //! to within 0.2 % of the node's largest weight: 40,960 values a node, about
-//! 40 KB, a quarter of the f32 weights the map expands to at load time.
+//! 40 KB, a quarter of f32 weights; the map keeps them as they are.
 
 use std::path::Path;
 
@@ -77,12 +77,11 @@ impl Model {
         out.push(self.vision.levels as u8);
         out.extend_from_slice(&(self.map.node_count() as u16).to_le_bytes());
         out.extend_from_slice(&self.map.fuzzifier().to_le_bytes());
-        for (&class, w) in self.map.classes().iter().zip(self.map.weights().chunks_exact(dim)) {
-            let max = w.iter().copied().fold(0f32, f32::max);
-            let scale = if max > 0.0 { max / 255.0 } else { 1.0 };
+        for j in 0..self.map.node_count() {
+            let (class, scale, codes) = self.map.node(j);
             out.push(class.index() as u8);
             out.extend_from_slice(&scale.to_le_bytes());
-            out.extend(w.iter().map(|&v| (v.max(0.0) / scale).round().min(255.0) as u8));
+            out.extend_from_slice(codes);
         }
         out
     }
@@ -127,7 +126,8 @@ impl Model {
             return Err(ModelError::Truncated { file: file(), found: bytes.len(), expected });
         }
         let mut classes = Vec::with_capacity(nodes);
-        let mut weights = Vec::with_capacity(nodes * dim);
+        let mut scales = Vec::with_capacity(nodes);
+        let mut codes = Vec::with_capacity(nodes * dim);
         for node in bytes[HEADER_BYTES..].chunks_exact(5 + dim) {
             classes.push(
                 Action::from_index(usize::from(node[0]))
@@ -137,9 +137,10 @@ impl Model {
             if !(scale.is_finite() && scale > 0.0) {
                 return Err(ModelError::Field { file: file(), field: "node scale" });
             }
-            weights.extend(node[5..].iter().map(|&q| f32::from(q) * scale));
+            scales.push(scale);
+            codes.extend_from_slice(&node[5..]);
         }
-        let map = Fsofm::new(dim, classes, weights, fuzzifier)
+        let map = Fsofm::from_codes(dim, classes, scales, codes, fuzzifier)
             .ok_or(ModelError::Field { file: file(), field: "nodes or fuzzifier" })?;
         Ok(Model { vision, map })
     }

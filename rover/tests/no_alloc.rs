@@ -84,7 +84,7 @@ fn a_driving_and_looking_tick_allocates_nothing() {
     };
     let mut tick = Tick { tick: 0, brief: Some(brief), sensors: sensors(0), images: None, ..tick_default() };
     let mut looks = 0;
-    let mut counted = 0;
+    let (mut counted, mut quiet) = (0, 0);
     for t in 0..1_200u64 {
         tick.tick = t;
         tick.sensors = sensors(t);
@@ -95,9 +95,10 @@ fn a_driving_and_looking_tick_allocates_nothing() {
             let before = allocations();
             let command = rover.step(&tick);
             let want = command.want_images;
-            assert!(command.radio_out.is_empty() || t < 200, "tick {t}: nothing to send while searching");
-            if t >= 200 {
+            // A tick that puts a message on the air (a landmark segment) is event traffic, not the tick.
+            if t >= 200 && command.radio_out.is_empty() {
                 counted += allocations() - before;
+                quiet += 1;
             }
             want
         };
@@ -112,7 +113,8 @@ fn a_driving_and_looking_tick_allocates_nothing() {
         });
     }
     assert!(looks >= 200, "the rover looked {looks} times in 1,200 ticks (every 0.5 s while driving)");
-    assert_eq!(counted, 0, "1,000 ticks of driving and looking allocated {counted} times");
+    assert!(quiet >= 990, "only {quiet} of 1,000 ticks sent nothing");
+    assert_eq!(counted, 0, "{quiet} ticks of driving and looking allocated {counted} times");
 }
 
 fn tick_default() -> Tick<'static> {

@@ -4,17 +4,23 @@ fn small() -> Model {
     let vision = VisionConfig { width: 8, height: 4, finest_level: 1, levels: 1 };
     let dim = vision.vector_len();
     let weights: Vec<f32> = (0..2 * dim).map(|i| (i % 7) as f32 * 0.1).collect();
-    Model { vision, map: Fsofm::new(dim, vec![Action::TurnLeft, Action::Goal], weights, 2.0).unwrap() }
+    Model { vision, map: Fsofm::new(dim, vec![Action::TurnLeft, Action::Goal], &weights, 2.0).unwrap() }
 }
 
 #[test]
 fn a_model_round_trips_through_its_bytes_within_the_quantisation() {
     let m = small();
     let back = Model::from_bytes(&m.to_bytes()).unwrap();
-    assert_eq!(back.vision, m.vision);
-    assert_eq!(back.map.classes(), m.map.classes());
-    let worst = m.map.weights().iter().zip(back.map.weights()).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
-    assert!(worst <= 0.6 / 255.0 * 0.51, "{worst}");
+    assert_eq!(back, m, "the file holds the map as quantised");
+    // Quantised to within half a step of the node's largest weight (0.6) over 255.
+    let dim = m.vision.vector_len();
+    for j in 0..2 {
+        let (_, scale, codes) = back.map.node(j);
+        for (i, &q) in codes.iter().enumerate() {
+            let w = ((j * dim + i) % 7) as f32 * 0.1;
+            assert!((f32::from(q) * scale - w).abs() <= 0.6 / 255.0 * 0.51, "node {j} weight {i}");
+        }
+    }
 }
 
 #[test]
