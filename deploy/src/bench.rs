@@ -69,7 +69,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
     let (fanout_mean, fanout_median, multi) = (median(&mut fanouts), median(&mut fanout_medians), median(&mut multis));
     progress("lockstep, in-process");
-    let inproc = lockstep_in_process(args.ticks, frame)?;
+    let inproc = lockstep_in_process(args.ticks, frame, false)?;
+    let direct = lockstep_in_process(args.ticks, frame, true)?;
     progress("lockstep, multi-process, zenoh");
     let zenoh = lockstep_processes(args.ticks / 4, "zenoh", frame)?;
     iceoryx::cleanup_dead_nodes();
@@ -83,6 +84,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "ipc_fanout_roundtrip_us_median": round2(fanout_median),
         "lockstep_tick_us_multiprocess": round2(multi),
         "lockstep_tick_us_inprocess": round2(inproc),
+        "lockstep_tick_us_direct": round2(direct),
         "lockstep_tick_us_zenoh": round2(zenoh),
         "ratio_multiprocess_to_fanout": round2(multi / fanout_mean),
         "ratio_inprocess_to_multiprocess": round2(inproc / multi),
@@ -105,6 +107,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             multi / fanout_mean
         );
         println!("lockstep tick, in-process twin:                  {inproc:.1} µs");
+        println!("lockstep tick, in-process on one thread:         {direct:.1} µs  (campaign missions)");
         println!(
             "lockstep tick, {ROVERS} rover processes, zenoh:      {zenoh:.1} µs  ({:.1} × iceoryx2)",
             zenoh / multi
@@ -269,8 +272,9 @@ fn lockstep_processes(ticks: u64, transport: &str, frame_bytes: usize) -> anyhow
     result
 }
 
-/// The same lockstep in one process over the memory transport; µs per tick.
-fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
+/// The same lockstep in one process, over the memory transport (a thread per participant) or,
+/// `direct`, on one thread (as campaign missions run); µs per tick.
+fn lockstep_in_process(ticks: u64, frame_bytes: usize, direct: bool) -> anyhow::Result<f64> {
     let config = bench_config();
     let participants = rover_participants(&config);
     let options = WorldOptions {
@@ -281,7 +285,7 @@ fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
         faults: Vec::new(),
     };
     let world = World::new(&config, participants.clone(), options)?;
-    let brains: Vec<(u8, String, Box<dyn Participant + Send>)> = participants
+    let mut brains: Vec<(u8, String, Box<dyn Participant + Send>)> = participants
         .iter()
         .enumerate()
         .map(|(i, p)| (i as u8, p.name.clone(), Box::new(Noop { index: i as u8 }) as Box<dyn Participant + Send>))
@@ -289,14 +293,12 @@ fn lockstep_in_process(ticks: u64, frame_bytes: usize) -> anyhow::Result<f64> {
     let shell =
         ShellOptions { pace: None, hang_timeout: Duration::from_secs(10), startup_timeout: Duration::from_secs(10) };
     let names = MissionNames::new(&new_mission_id(0));
-    let (_, stats) = crate::twin::run_threads(
-        &names,
-        world,
-        brains,
-        &shell,
-        &mut std::io::sink(),
-        &Arc::new(AtomicBool::new(false)),
-    )?;
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let (_, stats) = if direct {
+        crate::twin::run_direct(&names, world, &mut brains, &shell, &mut std::io::sink(), &shutdown)?
+    } else {
+        crate::twin::run_threads(&names, world, brains, &shell, &mut std::io::sink(), &shutdown)?
+    };
     Ok(stats.lockstep_wall.as_secs_f64() * 1e6 / stats.ticks as f64)
 }
 

@@ -16,6 +16,7 @@ use protocol::config::OnRoverDeath;
 use protocol::config::{MissionConfig, ParticipantSpec};
 use protocol::lockstep::{run_participant, Participant};
 use protocol::names::{MissionNames, Role};
+use protocol::transport::direct::DirectTransport;
 use protocol::transport::memory::MemoryTransport;
 use rover::checkpoint::{BrainSpec, CheckpointStore, Resumable};
 use rover::Controller;
@@ -52,6 +53,26 @@ pub fn run_threads(
         }
         Ok((world, stats))
     })
+}
+
+/// Runs a lockstep of `world` and `brains` on this thread alone (the direct
+/// transport: each participant answers inside the world's send); returns the
+/// world and the lockstep figures, the same events as [`run_threads`].
+pub fn run_direct(
+    names: &MissionNames,
+    mut world: World,
+    brains: &mut [Brain],
+    shell: &ShellOptions,
+    events: &mut dyn std::io::Write,
+    shutdown: &Arc<AtomicBool>,
+) -> anyhow::Result<(World, RunStats)> {
+    let members = brains.iter_mut().map(|(index, name, brain)| {
+        let participant: &mut dyn Participant = brain.as_mut();
+        (*index, names.tick_topic(name), participant)
+    });
+    let hub = DirectTransport::new(&names.command_topic(), members)?;
+    let stats = run_world(&hub, names, &mut world, shell, events, None, shutdown)?;
+    Ok((world, stats))
 }
 
 /// One participant's index, name and brain.

@@ -49,6 +49,48 @@ pub enum LockstepError {
     WorldSilent(Duration),
 }
 
+/// What a participant made of one message from the world.
+#[derive(Debug)]
+pub enum Answer {
+    /// A new tick, answered with a command.
+    Answered,
+    /// A tick already answered (the world resends tick 0).
+    Repeat,
+    /// The world ended the mission.
+    Ended(Outcome),
+    /// Not a message from the world: counted and logged by the caller.
+    Rejected(WireError),
+}
+
+/// Sends a message of the given length, written by the given writer ([`Outbox::send_with`]'s shape).
+pub type SendWith<'a> = dyn FnMut(usize, &mut dyn FnMut(&mut [u8])) -> Result<(), TransportError> + 'a;
+
+/// The participant's reply to one downstream message `bytes`: a tick from `next_tick` on is
+/// stepped and its command handed to `send` (its length, and a writer for a buffer of that
+/// length); `next_tick` then moves past it. The one place both transports' participants answer.
+pub fn answer<P: Participant + ?Sized>(
+    participant: &mut P,
+    bytes: &[u8],
+    next_tick: &mut u64,
+    send: &mut SendWith<'_>,
+) -> Result<Answer, LockstepError> {
+    match wire::decode::<Downstream>(bytes) {
+        Ok(Downstream::End { outcome, .. }) => Ok(Answer::Ended(outcome)),
+        Ok(Downstream::Tick(tick)) if tick.tick < *next_tick => Ok(Answer::Repeat),
+        Ok(Downstream::Tick(tick)) => {
+            let command = Upstream::Command(participant.step(&tick));
+            let len = wire::encoded_len(&command).map_err(LockstepError::Encode)?;
+            send(len, &mut |buf| {
+                // Sized by encoded_len just above, so this cannot fail.
+                let _ = wire::encode_slice(&command, buf);
+            })?;
+            *next_tick = tick.tick + 1;
+            Ok(Answer::Answered)
+        }
+        Err(e) => Ok(Answer::Rejected(e)),
+    }
+}
+
 /// Runs one participant until the mission ends or `shutdown` is set.
 pub fn run_participant<T: Transport, P: Participant + ?Sized>(
     transport: &T,
@@ -82,29 +124,14 @@ pub fn run_participant<T: Transport, P: Participant + ?Sized>(
             if ended.is_some() || io_error.is_some() {
                 return;
             }
-            match wire::decode::<Downstream>(bytes) {
-                Ok(Downstream::End { outcome, .. }) => ended = Some(outcome),
-                // A repeat of a tick already answered (the world resends tick 0).
-                Ok(Downstream::Tick(tick)) if tick.tick < next_tick => {}
-                Ok(Downstream::Tick(tick)) => {
-                    let command = Upstream::Command(participant.step(&tick));
-                    let sent = wire::encoded_len(&command).map_err(LockstepError::Encode).and_then(|len| {
-                        commands
-                            .send_with(len, &mut |buf| {
-                                // Sized by encoded_len just above, so this cannot fail.
-                                let _ = wire::encode_slice(&command, buf);
-                            })
-                            .map_err(LockstepError::from)
-                    });
-                    match sent {
-                        Ok(()) => next_tick = tick.tick + 1,
-                        Err(e) => io_error = Some(e),
-                    }
-                }
-                Err(e) => {
+            match answer(participant, bytes, &mut next_tick, &mut |len, write| commands.send_with(len, write)) {
+                Ok(Answer::Ended(outcome)) => ended = Some(outcome),
+                Ok(Answer::Answered | Answer::Repeat) => {}
+                Ok(Answer::Rejected(e)) => {
                     rejected += 1;
                     tracing::warn!(target: "lockstep", rejected, error = %e, "rejected a malformed tick");
                 }
+                Err(e) => io_error = Some(e),
             }
         })?;
         if let Some(e) = io_error {

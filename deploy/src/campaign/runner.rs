@@ -137,17 +137,21 @@ impl Setup {
         // Under the restart policy the rovers checkpoint into the mission's folder.
         let checkpoints = self.mission_dir(m.index);
         let rovers_cpu = Arc::new(Mutex::new(0.0));
-        let brains = crate::twin::mission_brains(&participants, Some(station), config, m.seed, &checkpoints)?
-            .into_iter()
-            .map(|(i, name, inner)| {
-                let meter: Box<dyn Participant + Send> = Box::new(CpuMeter { inner, total: Arc::clone(&rovers_cpu) });
-                (i, name, meter)
-            })
-            .collect();
+        let mut brains: Vec<crate::twin::Brain> =
+            crate::twin::mission_brains(&participants, Some(station), config, m.seed, &checkpoints)?
+                .into_iter()
+                .map(|(i, name, inner)| {
+                    let meter = CpuMeter { inner, steps: 0, sampled_s: 0.0, total: Arc::clone(&rovers_cpu) };
+                    (i, name, Box::new(meter) as Box<dyn Participant + Send>)
+                })
+                .collect();
         let cpu0 = thread_cpu_s();
         let names = MissionNames::new(&mission_id);
-        let (world, stats) = crate::twin::run_threads(&names, world, brains, &shell, &mut tap, shutdown)?;
-        let world_cpu_s = thread_cpu_s().zip(cpu0).map(|(b, a)| b - a);
+        // One thread a mission (the direct transport): the jobs are the parallelism.
+        let (world, stats) = crate::twin::run_direct(&names, world, &mut brains, &shell, &mut tap, shutdown)?;
+        drop(brains);
+        let rovers_cpu_s = *rovers_cpu.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let world_cpu_s = thread_cpu_s().zip(cpu0).map(|(b, a)| b - a - rovers_cpu_s);
         let record = record_rx.try_iter().last().unwrap_or_default();
         let paths = world
             .paths()
@@ -172,7 +176,7 @@ impl Setup {
         let summary = world.summary(stats.lockstep_wall.as_secs_f64());
         let report =
             Report::new(&mission_id, m.seed, "memory", config, Some(summary), record, processes, wall_s, interrupted);
-        let rovers_cpu_s = world_cpu_s.map(|_| *rovers_cpu.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+        let rovers_cpu_s = world_cpu_s.map(|_| rovers_cpu_s);
         Ok(Finished {
             mission: m.clone(),
             mode: "in-process",
@@ -295,26 +299,40 @@ pub(crate) fn thread_cpu_s() -> Option<f64> {
         .map(|t| t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
 }
 
-/// A participant that adds its thread's CPU time to `total` when dropped.
-/// The twin drops each brain on its own thread when the mission ends, and
-/// the thread is new per mission, so this is the brain's whole CPU time at
-/// no per-tick cost.
+/// A participant that measures its own CPU time, adding it to `total` when dropped. Every
+/// participant runs on the mission's one thread, so it times its steps: one in
+/// [`CPU_SAMPLE_STEPS`] (a CPU clock read is a system call, two a step would cost more than most
+/// steps), scaled up. An estimate: over a mission's millions of ticks, within a few per cent.
 struct CpuMeter {
     inner: Box<dyn Participant + Send>,
+    steps: u64,
+    sampled_s: f64,
     total: Arc<Mutex<f64>>,
 }
 
+/// One step in this many is timed: coprime to the 50-tick perception period, so the sampled
+/// steps fall on every phase of it.
+const CPU_SAMPLE_STEPS: u64 = 63;
+
 impl Participant for CpuMeter {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> WireCommand<'s> {
-        self.inner.step(tick)
+        self.steps += 1;
+        if !self.steps.is_multiple_of(CPU_SAMPLE_STEPS) {
+            return self.inner.step(tick);
+        }
+        let before = thread_cpu_s();
+        let command = self.inner.step(tick);
+        if let Some((b, a)) = thread_cpu_s().zip(before) {
+            self.sampled_s += b - a;
+        }
+        command
     }
 }
 
 impl Drop for CpuMeter {
     fn drop(&mut self) {
-        if let Some(s) = thread_cpu_s() {
-            *self.total.lock().unwrap_or_else(std::sync::PoisonError::into_inner) += s;
-        }
+        *self.total.lock().unwrap_or_else(std::sync::PoisonError::into_inner) +=
+            self.sampled_s * CPU_SAMPLE_STEPS as f64;
     }
 }
 

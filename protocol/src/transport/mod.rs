@@ -8,6 +8,7 @@
 
 use std::time::Duration;
 
+pub mod direct;
 pub mod iceoryx;
 pub mod memory;
 pub mod zenoh;
