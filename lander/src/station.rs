@@ -69,8 +69,8 @@ pub struct Station {
     scouts_done: BTreeSet<u8>,
     /// Each rover's activity as its last beacon said.
     activity: BTreeMap<u8, RoverActivity>,
-    /// A retrieval rover that took the scout's search over, and whether it finished it.
-    takeover: Option<(u8, bool)>,
+    /// Retrieval rovers that took a site's search over, and whether each has finished.
+    takers: BTreeMap<u8, bool>,
     sent_home: bool,
     radio: Radio,
     events: Vec<EventKind>,
@@ -98,7 +98,7 @@ impl Station {
             dead: BTreeSet::new(),
             scouts_done: BTreeSet::new(),
             activity: BTreeMap::new(),
-            takeover: None,
+            takers: BTreeMap::new(),
             sent_home: false,
             radio: Radio::new(index, Role::Lander),
             events: Vec::new(),
@@ -180,20 +180,15 @@ impl Station {
                 if activity == RoverActivity::Done && self.role(sender) == Some(Role::Scout) {
                     self.scouts_done.insert(sender);
                 }
-                if let Some((owner, finished)) = &mut self.takeover {
-                    if *owner == sender && matches!(activity, RoverActivity::Idle | RoverActivity::Done) {
-                        *finished = true;
-                    }
+                if let Some(finished) = self.takers.get_mut(&sender) {
+                    *finished = matches!(activity, RoverActivity::Idle | RoverActivity::Done);
                 }
                 self.activity.insert(sender, activity);
             }
-            RadioMessage::Takeover { .. } => {
+            RadioMessage::Takeover { task } => {
                 let name = self.participants.get(usize::from(sender)).map(|p| p.name.clone()).unwrap_or_default();
-                tracing::warn!(rover = %name, "took over the scout's search");
-                // Two that start on the same tick: the lower index keeps the search.
-                if self.takeover.is_none_or(|(owner, _)| sender < owner) {
-                    self.takeover = Some((sender, false));
-                }
+                tracing::warn!(rover = %name, site = task, "took over a site's search");
+                self.takers.insert(sender, false);
             }
             _ => {}
         }
@@ -308,7 +303,9 @@ impl Participant for Station {
         }
         let scouts = self.participants.iter().filter(|p| p.role == Role::Scout).count();
         let all_home = self.record.found.keys().all(|c| self.record.returned.contains(c));
-        let scouted = self.scouts_done.len() == scouts || self.takeover.is_some_and(|(_, finished)| finished);
+        // Every taker finished (or dead): nobody searches any more.
+        let takers_done = !self.takers.is_empty() && self.takers.iter().all(|(&r, &done)| done || !self.alive(r));
+        let scouted = self.scouts_done.len() == scouts || takers_done;
         if !self.sent_home && scouted && all_home {
             self.sent_home = true;
             for (i, p) in self.participants.clone().iter().enumerate() {

@@ -280,10 +280,10 @@ impl Strategy {
         match d {
             Decision::Dispatch { rover, cache } => !self.claimed_by_other(inputs, cache, rover),
             Decision::Follow { rover, leader, .. } => !self.escorted_by_other(inputs, leader, rover),
-            // One acting scout: a takeover is granted only if no one scouts yet.
-            Decision::Scout { rover, .. } => {
+            // One searcher a site: a takeover is granted only for a site no one else searches.
+            Decision::Scout { rover, cache } => {
                 inputs.rovers.iter().any(|r| r.rover == rover && r.role == Role::Scout)
-                    || self.acting_scout(inputs).is_none_or(|s| s.rover == rover)
+                    || !self.searched_by_other(inputs, cache, rover)
             }
             Decision::GoHome { .. } => true,
         }
@@ -305,13 +305,20 @@ impl Strategy {
         })
     }
 
-    /// The acting scout: a live scout, or a rover that took the search over.
-    fn acting_scout<'a>(&self, inputs: &StrategyInputs<'a>) -> Option<&'a RoverView> {
-        inputs
-            .rovers
-            .iter()
-            .filter(|r| r.alive)
-            .find(|r| r.role == Role::Scout || matches!(self.orders[r.rover as usize], Some(Decision::Scout { .. })))
+    /// Another live rover was sent to search site `cache` in the scout's stead.
+    fn searched_by_other(&self, inputs: &StrategyInputs<'_>, cache: u8, me: u8) -> bool {
+        inputs.rovers.iter().any(|r| {
+            r.rover != me
+                && r.alive
+                && r.role != Role::Scout
+                && matches!(self.orders[r.rover as usize], Some(Decision::Scout { cache: c, .. }) if c == cache)
+        })
+    }
+
+    /// The live scout, the one rover worth following: its route leads to a
+    /// site, while a rover that took a site over spirals through it.
+    fn live_scout<'a>(inputs: &StrategyInputs<'a>) -> Option<&'a RoverView> {
+        inputs.rovers.iter().find(|r| r.alive && r.role == Role::Scout)
     }
 
     /// A rover is committed while it fetches a cache not yet returned or lost.
@@ -328,21 +335,23 @@ impl Strategy {
 
     fn wish(&mut self, inputs: &StrategyInputs<'_>, r: &RoverView) -> Option<Wish> {
         let n = self.nodes;
-        let acting = self.acting_scout(inputs);
-        let is_scout = acting.is_some_and(|s| s.rover == r.rover);
+        let scout = Self::live_scout(inputs);
+        let is_scout = r.role == Role::Scout || matches!(self.orders[r.rover as usize], Some(Decision::Scout { .. }));
+        // A rover taking over searches a site no other taker has.
         let nearest_site = inputs
             .caches
             .iter()
             .filter(|c| c.status == CacheStatus::Hinted)
+            .filter(|c| r.role == Role::Scout || !self.searched_by_other(inputs, c.cache, r.rover))
             .min_by(|a, b| distance(r, a).total_cmp(&distance(r, b)).then(a.cache.cmp(&b.cache)));
-        let any_site = inputs.caches.iter().any(|c| c.status == CacheStatus::Hinted);
+        let any_site = nearest_site.is_some();
         let nearest_found = inputs
             .caches
             .iter()
             .filter(|c| c.status == CacheStatus::Found && !self.claimed_by_other(inputs, c.cache, r.rover))
             .min_by(|a, b| distance(r, a).total_cmp(&distance(r, b)).then(a.cache.cmp(&b.cache)));
         let all_done = inputs.caches.iter().all(|c| matches!(c.status, CacheStatus::Returned | CacheStatus::Lost));
-        let scout_target = acting.and_then(|s| match self.orders[s.rover as usize] {
+        let scout_target = scout.and_then(|s| match self.orders[s.rover as usize] {
             Some(Decision::Scout { cache, .. }) => Some((s.rover, cache)),
             _ => None,
         });
@@ -358,7 +367,7 @@ impl Strategy {
         g.set(n.no_sites_left, b(!any_site));
         g.set(n.found_unclaimed, nearest_found.map_or(0.0, |c| 1.0 / (1.0 + distance(r, c) / NEAR_M)));
         g.set(n.scout_unescorted, b(unescorted));
-        g.set(n.scout_lost, b(acting.is_none()));
+        g.set(n.scout_lost, b(scout.is_none()));
         g.set(n.all_done, b(all_done));
         let s = g.evaluate();
         let rover = r.rover;

@@ -121,19 +121,23 @@ fn a_dead_retrieval_rovers_found_cache_goes_to_another() {
 }
 
 #[test]
-fn without_a_scout_one_retrieval_rover_takes_the_search_over() {
+fn without_a_scout_each_retrieval_rover_takes_a_different_site_over() {
     let mut s = Strategy::new();
     let c = caches();
     let mut r = rovers();
     settle(&mut s, &c, &r);
     r[0].alive = false;
     settle(&mut s, &c, &r);
-    let scouting: Vec<_> =
-        [R1, R2].into_iter().filter(|&k| matches!(s.order(k), Some(Decision::Scout { .. }))).collect();
-    assert_eq!(scouting.len(), 1, "exactly one takes over: {scouting:?}");
-    // The other follows the new scout.
-    let other = if scouting[0] == R1 { R2 } else { R1 };
-    assert!(matches!(s.order(other), Some(Decision::Follow { leader, .. }) if leader == scouting[0]));
+    let site = |k: u8| match s.order(k) {
+        Some(Decision::Scout { cache, .. }) => cache,
+        other => panic!("rover {k} does not search: {other:?}"),
+    };
+    // Nobody follows a rover that spirals through a site: both search, apart.
+    let (a, b) = (site(R1), site(R2));
+    assert_ne!(a, b, "two takers, two sites");
+    assert!([a, b].contains(&1), "the nearest site is searched first: {a}, {b}");
+    // A taker keeps its site while it is unfound, and the other keeps clear of it.
+    assert!(settle(&mut s, &c, &r).is_empty());
 }
 
 #[test]

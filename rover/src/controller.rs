@@ -14,11 +14,12 @@ use protocol::wire::{ArmAction, Brief, Command, DriveCommand, Tick};
 
 use crate::brain::{Brain, Target};
 use crate::drive;
-use crate::impatience::{Impatience, ImpatienceParams, Inputs};
+use crate::impatience::{Impatience, ImpatienceParams};
 use crate::map::{Action as MapAction, LandmarkMap, ObstacleReading};
 use crate::model::Model;
 
 mod checkpoint;
+mod takeover;
 pub use checkpoint::ControllerState;
 
 const ARRIVE_M: f32 = 1.0;
@@ -66,11 +67,11 @@ pub struct Controller {
     activity: RoverActivity,
     radio: Radio,
     events: Vec<EventKind>,
-    /// Retrieval rovers: the motivation to take over the scout's search.
+    /// Retrieval rovers: the motivation to take over the search of a site nobody searches.
     impatience: Impatience,
-    /// Someone else took the search over.
-    taken_by_other: bool,
-    /// This rover took the search over.
+    /// Per site, the teammate that took its search over.
+    claims: Vec<Option<u8>>,
+    /// This rover searches (the scout, or a retrieval rover that took a site over).
     scouting: bool,
     brain: Brain,
     /// Last pose heard from each participant's beacon.
@@ -108,9 +109,6 @@ const ROUTE_VIEW_FIRST: u16 = 256;
 /// A path segment goes out at most this often.
 const PATH_PERIOD_TICKS: u64 = 600;
 
-/// The one task a retrieval rover can take over: scouting the remaining sites.
-pub const SCOUT_TASK: u8 = 0;
-
 impl Controller {
     pub fn new(index: u8, role: Role) -> Self {
         Self::with_brain(index, role, Model::embedded_default(), &protocol::config::BrainSection::default(), 0)
@@ -130,7 +128,7 @@ impl Controller {
             radio: Radio::new(index, role),
             events: Vec::new(),
             impatience: Impatience::new(ImpatienceParams::default()),
-            taken_by_other: false,
+            claims: Vec::new(),
             scouting: role == Role::Scout,
             brain: Brain::new(model, seed ^ (u64::from(index) << 32), brain),
             heard: Vec::new(),
@@ -146,28 +144,6 @@ impl Controller {
     fn send(&mut self, message: &RadioMessage) {
         if let Err(e) = self.radio.queue(message) {
             tracing::error!(error = %e, "cannot queue a radio message");
-        }
-    }
-
-    /// The next site to search from `pose`: the nearest one neither reported
-    /// nor searched in vain; a retrieval rover that took the search over
-    /// while the scout lives takes the one farthest from the scout instead.
-    fn next_search(&self, pose: protocol::messages::Pose, now_s: f64) -> Task {
-        let Some(brief) = &self.brief else {
-            return Task::Done;
-        };
-        let open = |i: usize| !self.reported[i] && !self.searched.get(i).copied().unwrap_or(false);
-        let away = match self.scout_heard {
-            Some((p, t)) if self.role == Role::Retrieval && now_s - t < SCOUT_ALIVE_S => Some(p),
-            _ => None,
-        };
-        let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
-        match drive::next_site(&brief.hints, open, (pose.x_m, pose.y_m), away.map(|p| (p.x_m, p.y_m))) {
-            Some(i) => {
-                let h = &brief.hints[i];
-                Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 }
-            }
-            None => Task::Home,
         }
     }
 
@@ -199,16 +175,7 @@ impl Controller {
                         *r = true;
                     }
                 }
-                RadioMessage::Takeover { task: SCOUT_TASK } if frame.sender != self.index => {
-                    // The lower index keeps a search both started on the same tick.
-                    if !self.scouting || frame.sender < self.index {
-                        self.taken_by_other = true;
-                        if self.scouting && self.role == Role::Retrieval {
-                            // Home, and then wait for orders (the Home task ends the scouting).
-                            self.task = Task::Home;
-                        }
-                    }
-                }
+                RadioMessage::Takeover { task } => self.hear_takeover(frame.sender, task, tick.sensors.pose, now_s),
                 _ => {}
             }
             if let RadioMessage::Dispatch { to, order } = message {
@@ -231,11 +198,8 @@ impl Controller {
                         self.task = Task::Follow { leader };
                     }
                     DispatchOrder::Scout if matches!(self.task, Task::Wait | Task::Follow { .. }) && !self.scouting => {
-                        // The lander's strategy saw the scout lost: take its search over.
-                        self.scouting = true;
-                        self.events.push(EventKind::Takeover { task: "scout".to_owned() });
-                        self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
-                        self.task = self.next_search(tick.sensors.pose, protocol::clock::tick_to_seconds(tick.tick));
+                        // The lander's strategy saw the scout lost: take a site's search over.
+                        self.take_over(tick.sensors.pose, now_s);
                     }
                     DispatchOrder::GoHome
                         if matches!(self.task, Task::Wait | Task::Follow { .. } | Task::Search { .. }) =>
@@ -273,7 +237,7 @@ impl Controller {
                         self.send(&RadioMessage::Image { view, chunk: 0, chunks: 1, data });
                     }
                     if matches!(self.task, Task::Search { hint, .. } if hint == c) {
-                        self.task = self.next_search(s.pose, protocol::clock::tick_to_seconds(tick.tick));
+                        self.search_next_site(s.pose, protocol::clock::tick_to_seconds(tick.tick));
                     }
                     return (DriveCommand::default(), ArmAction::DeployBeacon);
                 }
@@ -297,7 +261,7 @@ impl Controller {
                         if let Some(done) = self.searched.get_mut(hint) {
                             *done = true;
                         }
-                        self.task = self.next_search(s.pose, protocol::clock::tick_to_seconds(tick.tick));
+                        self.search_next_site(s.pose, protocol::clock::tick_to_seconds(tick.tick));
                         Target::Stay
                     }
                 }
@@ -433,27 +397,6 @@ impl Controller {
         let _ = self.landmarks.record_cache(s.odometry, &reading);
     }
 
-    /// ALLIANCE: a waiting retrieval rover that has not heard the scout for
-    /// too long takes over the search of the sites not yet reported.
-    fn consider_takeover(&mut self, tick: u64, pose: protocol::messages::Pose) {
-        if self.role != Role::Retrieval || self.scouting || self.brief.is_none() {
-            return;
-        }
-        let inputs = Inputs {
-            task_open: self.reported.iter().any(|r| !r),
-            busy: self.task != Task::Wait,
-            taken_by_other: self.taken_by_other,
-        };
-        let now_s = protocol::clock::tick_to_seconds(tick);
-        if self.impatience.step(now_s, protocol::clock::TICK_SECONDS, inputs) {
-            tracing::warn!(motivation = self.impatience.motivation(), "the scout is silent: taking over its search");
-            self.scouting = true;
-            self.events.push(EventKind::Takeover { task: "scout".to_owned() });
-            self.send(&RadioMessage::Takeover { task: SCOUT_TASK });
-            self.task = self.next_search(pose, now_s);
-        }
-    }
-
     fn activity(&self) -> RoverActivity {
         match self.task {
             Task::Search { .. } => RoverActivity::Searching,
@@ -474,6 +417,7 @@ impl Participant for Controller {
         if let Some(brief) = &tick.brief {
             self.reported = vec![false; brief.hints.len()];
             self.searched = vec![false; brief.hints.len()];
+            self.claims = vec![None; brief.hints.len()];
             self.brief = Some(brief.clone());
             self.task = if self.role == Role::Scout {
                 self.next_search(tick.sensors.pose, protocol::clock::tick_to_seconds(tick.tick))

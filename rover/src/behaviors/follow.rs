@@ -10,11 +10,15 @@
 //! wait_bias 0.05 ─ wait
 //! ```
 //!
-//! The turn is quantised as Mataric's rule says (±45° when the leader is
-//! more than half a bin off the heading), so the follower does not cut
-//! corners the scout drove round.
+//! Mataric's three cases name the turn (the leader more than half a bin off
+//! the heading is a turn toward its side); the pull itself points at the
+//! leader. A pull set relative to the heading (±45°, or straight on) has no
+//! direction it settles on once avoidance or the smooth-ground preference
+//! bends it: every step asks for a new turn and the follower crawls at the
+//! turning speed. Pointed at the leader it settles where the pulls balance,
+//! and goes at cruise speed once it heads there.
 
-use std::f32::consts::{FRAC_PI_4, FRAC_PI_8};
+use std::f32::consts::FRAC_PI_8;
 
 use ffh::{cosine_lobe, Graph, GraphBuilder, NodeId, Rule, Width};
 
@@ -132,15 +136,9 @@ impl Follow {
                 }
             }
         };
-        let aim = match turn {
-            FollowTurn::Right => Some(h + FRAC_PI_4),
-            FollowTurn::Left => Some(h - FRAC_PI_4),
-            FollowTurn::Straight => Some(h),
-            FollowTurn::Wait => None,
-        };
         let g = &mut self.graph;
-        g.set_bins(self.leader_direction, aim.map_or([0.0; ffh::BINS], |a| cosine_lobe(a, 1.0)));
-        g.set(self.leader_known, if aim.is_some() { 1.0 } else { 0.0 });
+        g.set_bins(self.leader_direction, leader.map_or([0.0; ffh::BINS], |a| cosine_lobe(a, 1.0)));
+        g.set(self.leader_known, if leader.is_some() { 1.0 } else { 0.0 });
         self.obstacles.set(g, &inputs.memberships, h, inputs.blocked, &inputs.ground);
         let selection = g.evaluate();
         if selection.action != self.trail_leader {
@@ -150,8 +148,8 @@ impl Follow {
         let forward =
             if inputs.memberships[FORWARD].is_finite() { inputs.memberships[FORWARD].clamp(0.0, 1.0) } else { 0.0 };
         let mut speed_mps = (TOP_SPEED_MPS * forward).max(TURN_SPEED_MPS);
-        if turn != FollowTurn::Straight
-            || angle_between(h, direction_rad).abs() > FRAC_PI_8
+        // A turn is a heading off the chosen direction, as in Find Cache.
+        if angle_between(h, direction_rad).abs() > FRAC_PI_8
             || is_avoidance(top_membership(&inputs.memberships))
             || inputs.blocked
         {
@@ -166,7 +164,7 @@ impl Follow {
 
 #[cfg(test)]
 mod tests {
-    use std::f32::consts::FRAC_PI_2;
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
 
     use super::*;
 
@@ -194,7 +192,7 @@ mod tests {
         assert!(angle_between(FRAC_PI_2, d.direction_rad) < -0.3);
         let d = f.step(&inputs(0.1));
         assert_eq!(d.turn, FollowTurn::Straight);
-        assert!(angle_between(FRAC_PI_2, d.direction_rad).abs() < 0.05);
+        assert!(angle_between(FRAC_PI_2 + 0.1, d.direction_rad).abs() < 0.05, "toward the leader");
         assert!((d.speed_mps - TOP_SPEED_MPS).abs() < 1e-6);
     }
 
@@ -223,5 +221,33 @@ mod tests {
         i.rocky = true;
         i.leader_distance_m = Some(20.0);
         assert!((f.step(&i).speed_mps - ROCKY_SPEED_MPS).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bent_by_smooth_ground_the_follower_settles_and_cruises() {
+        // The leader far to the north-east; rough ground all along the west:
+        // the smooth-ground preference bends the way, and the follower must
+        // still settle on one heading and drive at cruise speed.
+        let mut f = Follow::new();
+        let mut i = inputs(0.0);
+        i.heading_rad = 0.0;
+        i.leader_bearing_rad = Some(FRAC_PI_4);
+        i.leader_distance_m = Some(200.0);
+        i.ground.rough_ahead = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+        let (mut fast, mut last) = (0, None);
+        for step in 0..600 {
+            let d = f.step(&i);
+            // The drive's turn: 1.2 per radian of error, at most 0.5 rad/s, 0.1 s a step.
+            let turn = (angle_between(i.heading_rad, d.direction_rad) * 1.2).clamp(-0.5, 0.5);
+            i.heading_rad += turn * 0.1;
+            if step >= 300 {
+                fast += usize::from((d.speed_mps - TOP_SPEED_MPS).abs() < 1e-6);
+                last = Some(d.direction_rad);
+            }
+        }
+        assert_eq!(fast, 300, "cruise speed once settled");
+        let settled = last.expect("steps ran");
+        assert!(angle_between(i.heading_rad, settled).abs() < 0.05, "heads where it steers");
+        assert!(angle_between(FRAC_PI_4, settled).abs() < FRAC_PI_4, "toward the leader: {settled}");
     }
 }

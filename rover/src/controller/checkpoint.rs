@@ -1,8 +1,9 @@
 //! What a rover's controller keeps across a restart of its process
 //! (DESIGN §8): its task, what it knows of the mission (the brief, the
-//! sites reported, where the others were), its landmark map, its impatience
-//! and its radio's ids. The brain (vision, FSOFM, FFH) starts afresh from
-//! the model and the seed: it holds nothing the mission needs.
+//! sites reported, searched and taken over by whom, where the others were),
+//! its landmark map, its impatience and its radio's ids. The brain (vision,
+//! FSOFM, FFH) starts afresh from the model and the seed: it holds nothing
+//! the mission needs.
 
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +28,9 @@ pub struct ControllerState {
     /// The radio's next reliable and fragment ids.
     radio_ids: (u16, u16),
     impatience: (f64, f64),
-    taken_by_other: bool,
+    /// Sites searched in vain, and per site the teammate that took it over.
+    searched: Vec<bool>,
+    claims: Vec<Option<u8>>,
     scouting: bool,
     heard: Vec<Option<Pose>>,
     landmarks: MapSnapshot,
@@ -58,7 +61,8 @@ impl Controller {
             activity: self.activity,
             radio_ids: self.radio.ids(),
             impatience: self.impatience.state(),
-            taken_by_other: self.taken_by_other,
+            searched: self.searched.clone(),
+            claims: self.claims.clone(),
             scouting: self.scouting,
             heard: self.heard.clone(),
             landmarks: self.landmarks.snapshot(),
@@ -83,7 +87,8 @@ impl Controller {
         c.reported = state.reported;
         c.activity = state.activity;
         c.impatience.restore(state.impatience);
-        c.taken_by_other = state.taken_by_other;
+        c.searched = state.searched;
+        c.claims = state.claims;
         c.scouting = state.scouting;
         c.heard = state.heard;
         c.landmarks_sent = state.landmarks_sent;

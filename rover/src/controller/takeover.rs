@@ -1,0 +1,208 @@
+//! ALLIANCE per site (Parker 1998): each cache site's search is a task of
+//! its own. A retrieval rover that has grown impatient takes over the search
+//! of one site and says so (`Takeover { task: site }`); every rover keeps who
+//! holds which site, so an impatient teammate takes a *different* site
+//! rather than trailing a rover that has no route to lead it along. Two that
+//! claim one site on the same tick settle it by index: the lower keeps it and
+//! the other takes the next open one.
+
+use protocol::event::EventKind;
+use protocol::messages::{Pose, RadioMessage};
+use protocol::names::Role;
+
+use super::{Controller, Task, SCOUT_ALIVE_S};
+use crate::drive;
+use crate::impatience::Inputs;
+
+impl Controller {
+    /// A site neither reported nor searched in vain.
+    fn site_open(&self, i: usize) -> bool {
+        !self.reported.get(i).copied().unwrap_or(true) && !self.searched.get(i).copied().unwrap_or(false)
+    }
+
+    /// Another rover holds the search of site `i`.
+    fn claimed_by_other(&self, i: usize) -> bool {
+        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index)
+    }
+
+    /// The next site to search from `pose`: the nearest open one no
+    /// teammate holds; a retrieval rover searching while the scout lives
+    /// takes the one farthest from the scout instead. The scout, whose
+    /// search every site is, falls back on sites a teammate holds once no
+    /// other is open (a taker may die on the way).
+    pub(super) fn next_search(&self, pose: Pose, now_s: f64) -> Task {
+        let Some(brief) = &self.brief else {
+            return Task::Done;
+        };
+        let away = match self.scout_heard {
+            Some((p, t)) if self.role == Role::Retrieval && now_s - t < SCOUT_ALIVE_S => Some((p.x_m, p.y_m)),
+            _ => None,
+        };
+        let from = (pose.x_m, pose.y_m);
+        let free = |i: usize| self.site_open(i) && !self.claimed_by_other(i);
+        let site = drive::next_site(&brief.hints, free, from, away).or_else(|| {
+            (self.role == Role::Scout)
+                .then(|| drive::next_site(&brief.hints, |i| self.site_open(i), from, None))
+                .flatten()
+        });
+        match site {
+            Some(i) => {
+                let h = &brief.hints[i];
+                let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
+                Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 }
+            }
+            None => Task::Home,
+        }
+    }
+
+    /// Moves on to the next site; a retrieval rover claims it on the radio.
+    pub(super) fn search_next_site(&mut self, pose: Pose, now_s: f64) {
+        self.task = self.next_search(pose, now_s);
+        if let (Role::Retrieval, Task::Search { hint, .. }) = (self.role, &self.task) {
+            let site = *hint as u8;
+            self.send(&RadioMessage::Takeover { task: site });
+        }
+    }
+
+    /// A teammate took over the search of `site`.
+    pub(super) fn hear_takeover(&mut self, sender: u8, site: u8, pose: Pose, now_s: f64) {
+        let i = usize::from(site);
+        if sender == self.index || i >= self.claims.len() {
+            return;
+        }
+        let mine = self.scouting && matches!(self.task, Task::Search { hint, .. } if hint == i);
+        if mine && self.index < sender {
+            return;
+        }
+        if self.claims[i].is_none_or(|r| sender < r) {
+            self.claims[i] = Some(sender);
+        }
+        if mine && self.role == Role::Retrieval {
+            self.search_next_site(pose, now_s);
+        }
+    }
+
+    /// ALLIANCE: a waiting retrieval rover grows impatient with the sites
+    /// nobody searches (fast once the scout has been silent too long) and
+    /// takes the search of one of them over.
+    pub(super) fn consider_takeover(&mut self, tick: u64, pose: Pose) {
+        if self.role != Role::Retrieval || self.scouting || self.brief.is_none() {
+            return;
+        }
+        let open = (0..self.reported.len()).filter(|&i| self.site_open(i));
+        let (mut any, mut free) = (false, false);
+        for i in open {
+            any = true;
+            free |= !self.claimed_by_other(i);
+        }
+        let inputs = Inputs { task_open: any, busy: self.task != Task::Wait, taken_by_other: !free };
+        let now_s = protocol::clock::tick_to_seconds(tick);
+        if self.impatience.step(now_s, protocol::clock::TICK_SECONDS, inputs) {
+            tracing::warn!(motivation = self.impatience.motivation(), "impatient: taking over a site's search");
+            self.take_over(pose, now_s);
+        }
+    }
+
+    /// Starts searching the next free site in the scout's stead, if one is left.
+    pub(super) fn take_over(&mut self, pose: Pose, now_s: f64) {
+        if let Task::Search { hint, .. } = self.next_search(pose, now_s) {
+            self.scouting = true;
+            self.events.push(EventKind::Takeover { task: format!("search of site {hint}") });
+            self.search_next_site(pose, now_s);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use protocol::messages::Pose;
+    use protocol::names::Role;
+    use protocol::wire::{Brief, CacheHint, CrudeBrief};
+
+    use super::super::{Controller, Task};
+
+    /// A retrieval rover at the lander (0, 0) with four sites: 0 nearest, then 1, 2, 3.
+    fn rover(index: u8) -> Controller {
+        let mut c = Controller::new(index, Role::Retrieval);
+        let hints: Vec<CacheHint> = [(0.0, 100.0), (150.0, 0.0), (0.0, -200.0), (-250.0, 0.0)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(x_m, y_m))| CacheHint { cache: i as u8, x_m, y_m, radius_m: 50.0 })
+            .collect();
+        let n = hints.len();
+        c.brief = Some(Brief {
+            zone_m: 1000.0,
+            lander: Pose::default(),
+            hints,
+            top_speed_mps: 0.3,
+            beacon_period_ticks: 100,
+            crude: CrudeBrief { cols: 1, rows: 1, cell_m: 1000.0, labels: vec![0] },
+            ack: protocol::link::AckParams::default(),
+        });
+        c.reported = vec![false; n];
+        c.searched = vec![false; n];
+        c.claims = vec![None; n];
+        c
+    }
+
+    fn site(c: &Controller) -> Option<usize> {
+        match c.task {
+            Task::Search { hint, .. } => Some(hint),
+            _ => None,
+        }
+    }
+
+    /// Steps the rover's impatience, the scout silent, until it takes a site over.
+    fn wait_until_impatient(c: &mut Controller) {
+        for tick in 0..10_000 {
+            c.consider_takeover(tick, Pose::default());
+            if c.scouting {
+                return;
+            }
+        }
+        panic!("never grew impatient");
+    }
+
+    #[test]
+    fn a_second_taker_searches_another_site_than_the_first() {
+        let mut first = rover(1);
+        let mut second = rover(2);
+        wait_until_impatient(&mut first);
+        assert_eq!(site(&first), Some(0), "the nearest site");
+        // The second hears the first's claim before its own patience runs out.
+        second.hear_takeover(1, 0, Pose::default(), 0.0);
+        wait_until_impatient(&mut second);
+        assert_eq!(site(&second), Some(1), "the nearest site nobody holds");
+    }
+
+    #[test]
+    fn two_claims_of_one_site_on_one_tick_go_to_the_lower_index() {
+        let mut low = rover(1);
+        let mut high = rover(2);
+        wait_until_impatient(&mut low);
+        wait_until_impatient(&mut high);
+        assert_eq!((site(&low), site(&high)), (Some(0), Some(0)));
+        low.hear_takeover(2, 0, Pose::default(), 1.0);
+        high.hear_takeover(1, 0, Pose::default(), 1.0);
+        assert_eq!(site(&low), Some(0), "the lower index keeps it");
+        assert_eq!(site(&high), Some(1), "the other moves on");
+        // Its new claim reaches the first, which keeps clear of site 1 from now on.
+        low.hear_takeover(2, 1, Pose::default(), 1.0);
+        low.searched[0] = true;
+        low.search_next_site(Pose::default(), 2.0);
+        assert_eq!(site(&low), Some(2));
+    }
+
+    #[test]
+    fn with_every_open_site_held_the_rover_stays_patient() {
+        let mut c = rover(2);
+        for s in 0..4 {
+            c.hear_takeover(1, s, Pose::default(), 0.0);
+        }
+        for tick in 0..10_000 {
+            c.consider_takeover(tick, Pose::default());
+        }
+        assert!(!c.scouting);
+        assert_eq!(c.task, Task::Wait);
+    }
+}
