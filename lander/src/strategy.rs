@@ -328,7 +328,7 @@ impl Strategy {
                 .caches
                 .iter()
                 .any(|c| c.cache == cache && matches!(c.status, CacheStatus::Found | CacheStatus::Acquired)),
-            Some(Decision::Scout { .. }) => true,
+            // A search in the scout's stead gives way to a found cache (often the one it just found).
             _ => false,
         }
     }
@@ -356,12 +356,12 @@ impl Strategy {
             _ => None,
         });
         let unescorted = scout_target.is_some_and(|(s, _)| s != r.rover && !self.escorted_by_other(inputs, s, r.rover));
-        let available = r.alive && !is_scout && !self.committed(inputs, r.rover);
+        let available = r.alive && r.role != Role::Scout && !self.committed(inputs, r.rover);
 
         let g = &mut self.graph;
         g.set(n.alive, b(r.alive));
         g.set(n.is_scout, b(is_scout));
-        g.set(n.is_retrieval, b(r.role == Role::Retrieval && !is_scout));
+        g.set(n.is_retrieval, b(r.role == Role::Retrieval));
         g.set(n.available, b(available));
         g.set(n.sites_left, b(any_site));
         g.set(n.no_sites_left, b(!any_site));

@@ -138,6 +138,11 @@ fn without_a_scout_each_retrieval_rover_takes_a_different_site_over() {
     assert!([a, b].contains(&1), "the nearest site is searched first: {a}, {b}");
     // A taker keeps its site while it is unfound, and the other keeps clear of it.
     assert!(settle(&mut s, &c, &r).is_empty());
+    // A cache found: a taker leaves its search to fetch it.
+    let mut c = c;
+    set(&mut c, 2, CacheStatus::Found);
+    let orders = settle(&mut s, &c, &r);
+    assert!(orders.iter().any(|d| matches!(d, Decision::Dispatch { cache: 2, .. })), "{orders:?}");
 }
 
 #[test]
