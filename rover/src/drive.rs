@@ -9,25 +9,36 @@ pub fn distance(pose: Pose, x_m: f32, y_m: f32) -> f32 {
     (x_m - pose.x_m).hypot(y_m - pose.y_m)
 }
 
-/// A square spiral of waypoints around (x, y), legs growing by `spacing`,
-/// out to `radius`: how the scout searches a hint circle.
+/// The scout's search of a hint circle: an Archimedean spiral out from
+/// (x, y), its turns `spacing` apart, to `radius`, with a waypoint every
+/// `spacing` along it. The cache lies in the circle, uniformly, so the
+/// route covers the disc and nothing past it (a square spiral's corners add
+/// two fifths to the drive), nearest the centre first. A waypoint every
+/// spacing keeps the rover on its sweep: a rock or rough ground that bends
+/// it off heals at the next one, and a waypoint given up as stuck costs one
+/// step of the spiral, not a leg cut short across the circle.
 pub fn spiral(x_m: f32, y_m: f32, spacing: f32, radius: f32) -> Vec<(f32, f32)> {
     let mut points = vec![(x_m, y_m)];
-    let (mut px, mut py) = (x_m, y_m);
-    let dirs = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
-    let mut leg = spacing;
-    let mut k = 0;
-    while leg <= 2.0 * radius + spacing {
-        for _ in 0..2 {
-            let (dx, dy) = dirs[k % 4];
-            px += dx * leg;
-            py += dy * leg;
-            points.push((px, py));
-            k += 1;
-        }
-        leg += spacing;
+    if !(spacing > 0.0 && radius.is_finite()) {
+        return points;
     }
-    points
+    // r = b θ: one turn outward per spacing.
+    let b = spacing / std::f32::consts::TAU;
+    // Half a turn out: the centre's own waypoint sees the first half spacing round.
+    let mut theta = std::f32::consts::PI;
+    loop {
+        // One spacing of arc, ds = √(r² + b²) dθ, with r taken halfway along the step.
+        let mut step = spacing / (b * theta).hypot(b);
+        for _ in 0..3 {
+            step = spacing / (b * (theta + 0.5 * step)).hypot(b);
+        }
+        theta += step;
+        let r = b * theta;
+        if r > radius {
+            return points;
+        }
+        points.push((x_m + r * theta.sin(), y_m + r * theta.cos()));
+    }
 }
 
 /// Distances at which the crude map is read ahead in each compass direction.
@@ -107,10 +118,26 @@ mod tests {
     }
 
     #[test]
-    fn the_spiral_starts_at_the_centre_and_reaches_the_radius() {
-        let s = spiral(10.0, 20.0, 16.0, 200.0);
+    fn the_spiral_starts_at_the_centre_and_covers_the_circle_only() {
+        let (spacing, radius) = (16.0, 200.0);
+        let s = spiral(10.0, 20.0, spacing, radius);
         assert_eq!(s[0], (10.0, 20.0));
-        let far = s.iter().map(|&(x, y)| (x - 10.0).abs().max((y - 20.0).abs())).fold(0.0, f32::max);
-        assert!(far >= 200.0, "reaches {far}");
+        let far = s.iter().map(|&(x, y)| (x - 10.0).hypot(y - 20.0)).fold(0.0, f32::max);
+        assert!((radius - spacing..=radius).contains(&far), "reaches {far}");
+        // Consecutive waypoints at most one spacing apart.
+        for w in s.windows(2) {
+            assert!((w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) <= spacing + 1e-3, "{w:?}");
+        }
+        // Every point of the circle is within the camera's reach (half a spacing, and a margin) of a waypoint.
+        for k in 0..400 {
+            let (a, r) = (k as f32 * 0.77, radius * ((k % 20) as f32 / 19.0).sqrt());
+            let (cx, cy) = (10.0 + r * a.sin(), 20.0 + r * a.cos());
+            let near = s.iter().map(|&(x, y)| (x - cx).hypot(y - cy)).fold(f32::INFINITY, f32::min);
+            assert!(near <= spacing, "({cx}, {cy}) is {near} m from the route");
+        }
+        // About the disc's area over the spacing: no more ground driven than the sweep needs.
+        let length: f32 = s.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum();
+        let sweep = std::f32::consts::PI * radius * radius / spacing;
+        assert!((0.9 * sweep..1.1 * sweep).contains(&length), "{length} for {sweep}");
     }
 }

@@ -10,7 +10,7 @@ use protocol::event::EventKind;
 use protocol::messages::{Pose, RadioMessage};
 use protocol::names::Role;
 
-use super::{Controller, Task, SCOUT_ALIVE_S};
+use super::{Controller, Task, ROCKY_LABEL, SCOUT_ALIVE_S};
 use crate::drive;
 use crate::impatience::Inputs;
 
@@ -49,7 +49,12 @@ impl Controller {
             Some(i) => {
                 let h = &brief.hints[i];
                 let spacing = 2.0 * crate::GOAL_CAMERA_SPACING_M;
-                Task::Search { hint: i, route: drive::spiral(h.x_m, h.y_m, spacing, h.radius_m), next: 0 }
+                let mut route = drive::spiral(h.x_m, h.y_m, spacing, h.radius_m);
+                // The cache is anywhere in the circle alike, and rocky ground is
+                // crossed at 2 cm/s against 30: the smooth ground is searched
+                // first, the rocky waypoints after it (each part in spiral order).
+                route.sort_by_key(|&(x, y)| brief.crude.label(x, y) >= ROCKY_LABEL);
+                Task::Search { hint: i, route, next: 0 }
             }
             None => Task::Home,
         }
@@ -204,5 +209,18 @@ mod tests {
         }
         assert!(!c.scouting);
         assert_eq!(c.task, Task::Wait);
+    }
+
+    #[test]
+    fn a_site_is_searched_on_smooth_ground_first() {
+        let mut c = rover(1);
+        // West of x = 500 smooth (label 0), east of it rocky (label 7).
+        let brief = c.brief.as_mut().expect("briefed");
+        brief.hints = vec![CacheHint { cache: 0, x_m: 500.0, y_m: 250.0, radius_m: 60.0 }];
+        brief.crude = CrudeBrief { cols: 2, rows: 1, cell_m: 500.0, labels: vec![0x70] };
+        let Task::Search { route, .. } = c.next_search(Pose::default(), 0.0) else { panic!("no search") };
+        let first_rocky = route.iter().position(|p| p.0 >= 500.0).expect("some rocky waypoints");
+        assert!(first_rocky > route.len() / 3, "the smooth half comes first: {first_rocky} of {}", route.len());
+        assert!(route[first_rocky..].iter().all(|p| p.0 >= 500.0), "then only the rocky part");
     }
 }
