@@ -185,10 +185,12 @@ impl Controller {
                 match order {
                     DispatchOrder::Retrieve { cache, x_m, y_m }
                         if matches!(self.task, Task::Wait | Task::Follow { .. })
-                            || (self.role == Role::Retrieval && matches!(self.task, Task::Search { .. })) =>
+                            || (self.role == Role::Retrieval
+                                && matches!(self.task, Task::Search { .. } | Task::Home)) =>
                     {
                         // A retrieval rover searching in the scout's stead fetches
-                        // what the lander sends it to (often the cache it just found).
+                        // what the lander sends it to (often the cache it just found,
+                        // the sighting that sent it home with no free site left).
                         if self.role == Role::Retrieval {
                             self.scouting = false;
                         }
