@@ -66,7 +66,7 @@ pub enum RoverActivity {
 pub enum DispatchOrder {
     /// Fetch cache `cache` at the given position and bring it home.
     Retrieve { cache: u8, x_m: f32, y_m: f32 },
-    /// Search the remaining cache sites (a takeover of the scout's task).
+    /// Search a remaining cache site no teammate holds (a takeover of the scout's task).
     Scout,
     /// Everything known is returned: come home.
     GoHome,
@@ -108,7 +108,8 @@ pub enum RadioMessage {
     Return { cache: u8 },
     /// The sender's patience with `task` has grown to `level` (0–1).
     Impatience { task: u8, level: f32 },
-    /// The sender takes over `task` (ALLIANCE).
+    /// The sender takes over `task` (ALLIANCE): the search of cache site
+    /// `task`, so its teammates leave that site to it.
     Takeover { task: u8 },
     /// The lander's order to one participant (by its lockstep index).
     Dispatch { to: u8, order: DispatchOrder },
