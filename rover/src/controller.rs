@@ -76,6 +76,8 @@ pub struct Controller {
     brain: Brain,
     /// Last pose heard from each participant's beacon.
     heard: Vec<Option<protocol::messages::Pose>>,
+    /// When each participant's beacon was last heard (s); not checkpointed.
+    heard_at: Vec<Option<f64>>,
     /// Obstacles and caches met, linked by odometry (paper §3).
     landmarks: LandmarkMap,
     /// Landmarks up to this sequence number are on the air already.
@@ -94,6 +96,8 @@ const WAYPOINT_STUCK_S: f32 = 300.0;
 /// A search waypoint this close is passed: the goal camera sees 10 m round,
 /// so the last metres to a corner of the spiral add nothing to the search.
 const WAYPOINT_PASSED_M: f32 = 4.0;
+/// Within this of a cache's beacon, a fetching rover steers by the cache's reported position.
+const BEACON_NEAR_M: f32 = 12.0;
 /// A crude-map label from which the ground counts as rocky: a rocky patch
 /// adds three label steps to the one or two of ordinary slope and roughness
 /// (the paper's 2 cm/s).
@@ -132,6 +136,7 @@ impl Controller {
             scouting: role == Role::Scout,
             brain: Brain::new(model, seed ^ (u64::from(index) << 32), brain),
             heard: Vec::new(),
+            heard_at: Vec::new(),
             landmarks: LandmarkMap::new(index, protocol::messages::Pose::default()),
             landmarks_sent: 0,
             last_action: 0,
@@ -159,7 +164,11 @@ impl Controller {
                 if self.heard.len() <= i {
                     self.heard.resize(i + 1, None);
                 }
+                if self.heard_at.len() <= i {
+                    self.heard_at.resize(i + 1, None);
+                }
                 self.heard[i] = Some(*pose);
+                self.heard_at[i] = Some(now_s);
             }
             if let RadioMessage::Path { landmarks, .. } | RadioMessage::MapDelta { landmarks } = &message {
                 if frame.sender != self.index {
@@ -245,7 +254,9 @@ impl Controller {
                 }
             }
         }
+        let homing = self.homing(&s);
         let target = match &mut self.task {
+            Task::Search { .. } if homing.is_some() => homing.unwrap_or(Target::Stay),
             Task::Search { hint, route, next } => {
                 let hint = *hint;
                 // A waypoint reached, or one the way to which stays stuck, is passed.
@@ -282,8 +293,12 @@ impl Controller {
                 if drive::distance(s.pose, *x_m, *y_m) < ARRIVE_M {
                     return (DriveCommand::default(), ArmAction::PickUp);
                 }
-                // The scout's beacon at the cache guides better than the reported position.
-                match s.beacons.iter().flatten().find(|b| b.beacon == cache) {
+                // The scout's beacon guides from afar. It stands where the cache was
+                // first sighted, up to the goal camera's range short of it, so the last
+                // stretch goes by the reported position (and the goal camera once it sees
+                // the cache): a rover that parked at the beacon could stay just out of sight.
+                let far = |b: &&protocol::wire::BeaconFix| b.beacon == cache && b.range_m > BEACON_NEAR_M;
+                match s.beacons.iter().flatten().find(far) {
                     Some(b) => {
                         let a = s.pose.heading_rad + b.bearing_rad;
                         let (bx, by) = (s.pose.x_m + b.range_m * a.sin(), s.pose.y_m + b.range_m * a.cos());
@@ -345,6 +360,17 @@ impl Controller {
         self.note_obstacle(&s);
         self.route_view(&s);
         (drive, ArmAction::None)
+    }
+
+    /// Beacon guidance (DESIGN §5), searching: where the homing beacon of a
+    /// cache nobody has reported says it lies, the site's own cache first.
+    fn homing(&self, s: &protocol::wire::SensorFrame) -> Option<Target> {
+        let Task::Search { hint, .. } = self.task else { return None };
+        let unreported = |c: u8| !self.reported.get(usize::from(c)).copied().unwrap_or(true);
+        let heard = s.beacons.iter().flatten().filter(|b| unreported(b.beacon));
+        let b = heard.min_by_key(|b| usize::from(b.beacon) != hint)?;
+        let a = s.pose.heading_rad + b.bearing_rad;
+        Some(Target::Waypoint { x_m: s.pose.x_m + b.range_m * a.sin(), y_m: s.pose.y_m + b.range_m * a.cos() })
     }
 
     /// A change of the FSOFM's winner from *Forward* to an avoidance is an

@@ -85,6 +85,8 @@ pub struct World {
     rendered: Vec<bool>,
     /// Beacons the scout deployed, where they stand.
     beacons: Vec<Beacon>,
+    /// What the rovers' receivers hear this tick (see `homing.rs`).
+    heard: Vec<Beacon>,
     /// Each rover's instruments; `None` for the lander's station.
     instruments: Vec<Option<Instruments>>,
     /// Scratch list of the objects a camera sees.
@@ -129,6 +131,7 @@ pub struct World {
 
 mod arm;
 mod faults;
+mod homing;
 mod night;
 mod report;
 mod restart;
@@ -206,6 +209,7 @@ impl World {
             cameras: (0..participants.len()).map(|_| None).collect(),
             rendered: vec![false; participants.len()],
             beacons: Vec::new(),
+            heard: Vec::new(),
             instruments: Vec::new(),
             scene_objects: Vec::new(),
             mobility,
@@ -436,6 +440,7 @@ impl World {
     pub fn advance(&mut self) -> &[MissionEvent] {
         let dt = TICK_SECONDS;
         self.apply_commands();
+        self.refresh_heard();
         for i in 0..self.participants.len() {
             let (drive_cmd, arm) = (self.staged[i].drive, self.staged[i].arm);
             let (Some(body), Some(vitals)) = (self.bodies[i].as_mut(), self.vitals[i].as_mut()) else {
@@ -465,7 +470,7 @@ impl World {
                     slip: body.slip,
                     speed_mps: body.speed_mps,
                 };
-                inst.step(dt, &motion, &self.terrain, &self.sun_now, &self.beacons);
+                inst.step(dt, &motion, &self.terrain, &self.sun_now, &self.heard);
             }
             let air_c = self.air.celsius(&self.sun_now);
             let step = vitals.step(dt, &self.sun_now, air_c, asleep, body.speed_mps);

@@ -49,6 +49,10 @@ pub struct MissionSection {
     /// world steps the night without the participants (same outcome, fewer
     /// lockstep round trips). Off: every night tick goes round the lockstep.
     pub clock_jump: bool,
+    /// Each cache container carries a homing beacon its finder hears within
+    /// 200 m (DESIGN §5: beacon guidance for the last 200 m, then visual
+    /// guidance inside 10 m). Off: the hint circle is all there is to go by.
+    pub cache_beacons: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -167,6 +171,7 @@ impl Default for MissionSection {
             cache_min_distance_m: 50.0,
             max_sim_time: "7sol".to_owned(),
             clock_jump: true,
+            cache_beacons: true,
         }
     }
 }

@@ -20,9 +20,13 @@ impl Controller {
         !self.reported.get(i).copied().unwrap_or(true) && !self.searched.get(i).copied().unwrap_or(false)
     }
 
-    /// Another rover holds the search of site `i`.
-    fn claimed_by_other(&self, i: usize) -> bool {
-        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index)
+    /// Another rover holds the search of site `i`, and has been heard lately:
+    /// a claim dies with its claimant (a rover never heard since this one's
+    /// start or restart counts as alive).
+    fn claimed_by_other(&self, i: usize, now_s: f64) -> bool {
+        let alive =
+            |r: u8| self.heard_at.get(usize::from(r)).copied().flatten().is_none_or(|t| now_s - t < SCOUT_ALIVE_S);
+        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index && alive(r))
     }
 
     /// The next site to search from `pose`: the nearest open one no
@@ -39,7 +43,7 @@ impl Controller {
             _ => None,
         };
         let from = (pose.x_m, pose.y_m);
-        let free = |i: usize| self.site_open(i) && !self.claimed_by_other(i);
+        let free = |i: usize| self.site_open(i) && !self.claimed_by_other(i, now_s);
         let site = drive::next_site(&brief.hints, free, from, away).or_else(|| {
             (self.role == Role::Scout)
                 .then(|| drive::next_site(&brief.hints, |i| self.site_open(i), from, None))
@@ -94,14 +98,14 @@ impl Controller {
         if self.role != Role::Retrieval || self.scouting || self.brief.is_none() {
             return;
         }
+        let now_s = protocol::clock::tick_to_seconds(tick);
         let open = (0..self.reported.len()).filter(|&i| self.site_open(i));
         let (mut any, mut free) = (false, false);
         for i in open {
             any = true;
-            free |= !self.claimed_by_other(i);
+            free |= !self.claimed_by_other(i, now_s);
         }
         let inputs = Inputs { task_open: any, busy: self.task != Task::Wait, taken_by_other: !free };
-        let now_s = protocol::clock::tick_to_seconds(tick);
         if self.impatience.step(now_s, protocol::clock::TICK_SECONDS, inputs) {
             tracing::warn!(motivation = self.impatience.motivation(), "impatient: taking over a site's search");
             self.take_over(pose, now_s);
@@ -222,5 +226,41 @@ mod tests {
         let first_rocky = route.iter().position(|p| p.0 >= 500.0).expect("some rocky waypoints");
         assert!(first_rocky > route.len() / 3, "the smooth half comes first: {first_rocky} of {}", route.len());
         assert!(route[first_rocky..].iter().all(|p| p.0 >= 500.0), "then only the rocky part");
+    }
+
+    #[test]
+    fn a_searcher_heads_for_the_homing_beacon_of_an_unreported_cache_its_sites_first() {
+        use crate::brain::Target;
+        use protocol::wire::{BeaconFix, SensorFrame};
+        let mut c = rover(1);
+        wait_until_impatient(&mut c);
+        assert_eq!(site(&c), Some(0));
+        let mut s = SensorFrame { pose: Pose { x_m: 10.0, y_m: 0.0, heading_rad: 0.0 }, ..SensorFrame::default() };
+        assert_eq!(c.homing(&s), None, "nothing heard: the spiral goes on");
+        // Cache 2 dead ahead at 50 m, cache 0 (the site's) 100 m to the right (east).
+        s.beacons[0] = Some(BeaconFix { beacon: 2, range_m: 50.0, bearing_rad: 0.0 });
+        s.beacons[1] = Some(BeaconFix { beacon: 0, range_m: 100.0, bearing_rad: std::f32::consts::FRAC_PI_2 });
+        let Some(Target::Waypoint { x_m, y_m }) = c.homing(&s) else { panic!("no homing target") };
+        assert!((x_m - 110.0).abs() < 1e-3 && y_m.abs() < 1e-3, "to the site's own cache: {x_m}, {y_m}");
+        // Once cache 0 is reported, the other one heard.
+        c.reported[0] = true;
+        let Some(Target::Waypoint { x_m, y_m }) = c.homing(&s) else { panic!("no homing target") };
+        assert!((x_m - 10.0).abs() < 1e-3 && (y_m - 50.0).abs() < 1e-3, "{x_m}, {y_m}");
+        c.reported[2] = true;
+        assert_eq!(c.homing(&s), None, "reported caches are not chased again");
+    }
+
+    #[test]
+    fn a_claim_dies_with_its_claimant() {
+        let mut c = rover(2);
+        for s in 0..4 {
+            c.hear_takeover(1, s, Pose::default(), 0.0);
+        }
+        // Rover 1 was heard at t = 0 s and not since.
+        c.heard_at = vec![None, Some(0.0)];
+        assert!(c.claimed_by_other(0, 100.0), "heard lately: its claims hold");
+        assert!(!c.claimed_by_other(0, 700.0), "silent ten minutes: its claims are void");
+        let Task::Search { hint, .. } = c.next_search(Pose::default(), 700.0) else { panic!("no site taken") };
+        assert_eq!(hint, 0, "the nearest site, though the silent rover held it");
     }
 }
