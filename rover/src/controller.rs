@@ -5,6 +5,7 @@
 //! ALLIANCE impatience. How it moves is the brain's ([`crate::brain`]): the
 //! stereo pair through the wavelet level and the FSOFM into the FFH.
 
+use protocol::clock::TICK_SECONDS;
 use protocol::event::EventKind;
 use protocol::link::Radio;
 use protocol::lockstep::Participant;
@@ -12,6 +13,7 @@ use protocol::messages::{DispatchOrder, RadioMessage, RoverActivity};
 use protocol::names::Role;
 use protocol::wire::{ArmAction, Brief, Command, DriveCommand, Tick};
 
+use crate::behaviors::Detour;
 use crate::brain::{Brain, Target};
 use crate::drive;
 use crate::impatience::{Impatience, ImpatienceParams};
@@ -23,7 +25,8 @@ mod takeover;
 pub use checkpoint::ControllerState;
 
 const ARRIVE_M: f32 = 1.0;
-const HOME_M: f32 = 2.0;
+/// Home, inside the world's 8 m return ring round the lander (the ring the rovers were deployed on).
+const HOME_M: f32 = 6.5;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 enum Task {
@@ -84,6 +87,10 @@ pub struct Controller {
     landmarks_sent: u16,
     /// The last FSOFM winner, to record an obstacle when it changes.
     last_action: usize,
+    /// The way out of traps the reactive behaviours cannot leave.
+    detour: Detour,
+    /// Whether the last tick's command moved the wheels.
+    driving: bool,
     /// Search waypoints skipped because the way was stuck.
     pub skipped: u32,
     /// Odometry at the last route view, and route views sent.
@@ -140,6 +147,8 @@ impl Controller {
             landmarks: LandmarkMap::new(index, protocol::messages::Pose::default()),
             landmarks_sent: 0,
             last_action: 0,
+            detour: Detour::default(),
+            driving: false,
             skipped: 0,
             route_view_from: None,
             route_views: 0,
@@ -334,9 +343,11 @@ impl Controller {
             }
             Task::Wait | Task::Done => Target::Stay,
         };
+        let target = self.detoured(target, &s);
         let rocky = self.brief.as_ref().is_some_and(|b| b.crude.label(s.pose.x_m, s.pose.y_m) >= ROCKY_LABEL);
         let rough = self.brief.as_ref().map_or([0.0; 8], |b| drive::rough_ahead(&b.crude, s.pose, ROCKY_LABEL));
         let (drive, decision) = self.brain.steer(&s, target, night, rocky, rough);
+        self.driving = drive.speed_mps != 0.0;
         if tick.tick.is_multiple_of(600) {
             tracing::debug!(
                 tick = tick.tick,
@@ -360,6 +371,28 @@ impl Controller {
         self.note_obstacle(&s);
         self.route_view(&s);
         (drive, ArmAction::None)
+    }
+
+    /// The task's target, or the way round a trap ([`Detour`]) while one is under
+    /// way. A leader is followed as it goes, and standing still is no trap.
+    fn detoured(&mut self, target: Target, s: &protocol::wire::SensorFrame) -> Target {
+        let (Target::Waypoint { x_m: gx, y_m: gy } | Target::Cache { x_m: gx, y_m: gy }) = target else {
+            return target;
+        };
+        let crude = self.brief.as_ref().map(|b| &b.crude);
+        let rough = |x: f32, y: f32| crude.is_some_and(|c| c.label(x, y) >= ROCKY_LABEL);
+        let legs = self.detour.legs;
+        let driving = s.daylight && self.driving;
+        let way = self.detour.step((s.pose.x_m, s.pose.y_m), (gx, gy), driving, TICK_SECONDS as f32, rough);
+        match way {
+            Some((x_m, y_m)) => {
+                if self.detour.legs != legs {
+                    tracing::info!(x_m, y_m, goal_x_m = gx, goal_y_m = gy, "trapped: a detour round the obstacle");
+                }
+                Target::Waypoint { x_m, y_m }
+            }
+            None => target,
+        }
     }
 
     /// Beacon guidance (DESIGN §5), searching: where the homing beacon of a

@@ -26,9 +26,11 @@ use crate::view::Cameras;
 use crate::vitals::Vitals;
 use crate::zone::{CacheState, Zone};
 
-/// How close a rover must be to pick a cache up, or to the lander to drop it home.
+/// How close a rover must be to pick a cache up, or to the lander to drop it
+/// home: within the ring the rovers were deployed on (2–6 m out), since rocks
+/// may keep a rover from getting closer from another side than it left by.
 const PICK_UP_RANGE_M: f64 = 1.5;
-const HOME_RANGE_M: f64 = 3.0;
+const HOME_RANGE_M: f64 = 8.0;
 /// Junk frames a flooding modem offers per tick: 8 × 2,055 bytes, more than a tick's 12,500.
 const FLOOD_FRAMES_PER_TICK: usize = 8;
 /// Source name of the world's own events.
