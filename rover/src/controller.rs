@@ -380,10 +380,10 @@ impl Controller {
             return target;
         };
         let crude = self.brief.as_ref().map(|b| &b.crude);
-        let rough = |x: f32, y: f32| crude.is_some_and(|c| c.label(x, y) >= ROCKY_LABEL);
+        let label = |x: f32, y: f32| crude.map_or(0, |c| c.label(x, y));
         let legs = self.detour.legs;
         let driving = s.daylight && self.driving;
-        let way = self.detour.step((s.pose.x_m, s.pose.y_m), (gx, gy), driving, TICK_SECONDS as f32, rough);
+        let way = self.detour.step((s.pose.x_m, s.pose.y_m), (gx, gy), driving, TICK_SECONDS as f32, label);
         match way {
             Some((x_m, y_m)) => {
                 if self.detour.legs != legs {
