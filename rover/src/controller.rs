@@ -242,8 +242,7 @@ impl Controller {
                 let c = usize::from(goal.cache);
                 if c < self.reported.len() && !self.reported[c] {
                     self.reported[c] = true;
-                    let a = s.pose.heading_rad + goal.bearing_rad;
-                    let (x_m, y_m) = (s.pose.x_m + goal.range_m * a.sin(), s.pose.y_m + goal.range_m * a.cos());
+                    let (x_m, y_m) = fix_position(s.pose, goal.range_m, goal.bearing_rad);
                     self.events.push(EventKind::CacheSighted {
                         cache: goal.cache,
                         x_m: round_cm(x_m),
@@ -309,8 +308,7 @@ impl Controller {
                 let far = |b: &&protocol::wire::BeaconFix| b.beacon == cache && b.range_m > BEACON_NEAR_M;
                 match s.beacons.iter().flatten().find(far) {
                     Some(b) => {
-                        let a = s.pose.heading_rad + b.bearing_rad;
-                        let (bx, by) = (s.pose.x_m + b.range_m * a.sin(), s.pose.y_m + b.range_m * a.cos());
+                        let (bx, by) = fix_position(s.pose, b.range_m, b.bearing_rad);
                         Target::Cache { x_m: bx, y_m: by }
                     }
                     None => Target::Cache { x_m: *x_m, y_m: *y_m },
@@ -402,8 +400,8 @@ impl Controller {
         let unreported = |c: u8| !self.reported.get(usize::from(c)).copied().unwrap_or(true);
         let heard = s.beacons.iter().flatten().filter(|b| unreported(b.beacon));
         let b = heard.min_by_key(|b| usize::from(b.beacon) != hint)?;
-        let a = s.pose.heading_rad + b.bearing_rad;
-        Some(Target::Waypoint { x_m: s.pose.x_m + b.range_m * a.sin(), y_m: s.pose.y_m + b.range_m * a.cos() })
+        let (x_m, y_m) = fix_position(s.pose, b.range_m, b.bearing_rad);
+        Some(Target::Waypoint { x_m, y_m })
     }
 
     /// A change of the FSOFM's winner from *Forward* to an avoidance is an
@@ -572,4 +570,10 @@ impl Participant for Noop {
     fn step<'s>(&'s mut self, tick: &Tick<'_>) -> Command<'s> {
         Command { tick: tick.tick, participant: self.index, ..Command::default() }
     }
+}
+
+/// Where a fix at `range_m`, `bearing_rad` right of the heading, lies from `pose`.
+fn fix_position(pose: protocol::messages::Pose, range_m: f32, bearing_rad: f32) -> (f32, f32) {
+    let a = pose.heading_rad + bearing_rad;
+    (pose.x_m + range_m * a.sin(), pose.y_m + range_m * a.cos())
 }
