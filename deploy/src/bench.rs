@@ -50,6 +50,18 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    if args.only.as_deref() == Some("perception") {
+        progress("perception step (wavelet + FSOFM recall) and memcpy bandwidth");
+        let perception = crate::train::perception_bench::measure(200)?;
+        let mut out = serde_json::json!({});
+        perception_figures(&mut out, &perception);
+        if args.json {
+            println!("{out}");
+        } else {
+            print_perception(&perception);
+        }
+        return Ok(());
+    }
     // The CPU-bound figures first, while this process has no transport threads of its own (the
     // zenoh lockstep leaves a runtime behind that shares the cores with what is measured next).
     progress("stereo rendering and the world's step on the default terrain");
@@ -94,10 +106,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "ticks": args.ticks,
         "round_trips": args.round_trips,
     });
-    out["perception_step_us"] = serde_json::json!(round2(perception.perception_step_us));
-    out["memory_floor_us"] = serde_json::json!(round2(perception.memory_floor_us));
-    out["memcpy_gbps"] = serde_json::json!(round2(perception.memcpy_gbps));
-    out["fsofm_weight_bytes"] = serde_json::json!(perception.weight_bytes);
+    perception_figures(&mut out, &perception);
     if args.json {
         println!("{out}");
     } else {
@@ -114,12 +123,25 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         );
         println!("stereo pair render (2 × 256 × 128), default terrain: {stereo_render_us:.1} µs (goal ≤ 200); goal camera {goal_render_us:.1} µs");
         println!("world step, {ROVERS} rovers, no rendering: {world_step_us:.2} µs");
-        println!(
-            "perception step (wavelet + FSOFM recall): {:.1} µs; memory floor {:.1} µs ({} B of weights at {:.1} GB/s memcpy; goal step ≤ 2 × floor)",
-            perception.perception_step_us, perception.memory_floor_us, perception.weight_bytes, perception.memcpy_gbps
-        );
+        print_perception(&perception);
     }
     Ok(())
+}
+
+fn perception_figures(out: &mut serde_json::Value, perception: &crate::train::perception_bench::PerceptionCost) {
+    out["perception_step_us"] = serde_json::json!(round2(perception.perception_step_us));
+    out["wavelet_us"] = serde_json::json!(round2(perception.wavelet_us));
+    out["fsofm_recall_us"] = serde_json::json!(round2(perception.recall_us));
+    out["memory_floor_us"] = serde_json::json!(round2(perception.memory_floor_us));
+    out["memcpy_gbps"] = serde_json::json!(round2(perception.memcpy_gbps));
+    out["fsofm_weight_bytes"] = serde_json::json!(perception.weight_bytes);
+}
+
+fn print_perception(p: &crate::train::perception_bench::PerceptionCost) {
+    println!(
+        "perception step (wavelet + FSOFM recall): {:.1} µs (wavelet {:.1}, recall {:.1}); memory floor {:.1} µs ({} B of weights at {:.1} GB/s memcpy; goal step ≤ 2 × floor)",
+        p.perception_step_us, p.wavelet_us, p.recall_us, p.memory_floor_us, p.weight_bytes, p.memcpy_gbps
+    );
 }
 
 /// Alternating rounds of fan-out and lockstep.

@@ -216,8 +216,9 @@ pub struct BenchArgs {
     /// Bytes of the frame each tick carries to each rover (a stereo pair is 64 KiB).
     #[arg(long, default_value_t = 65_536)]
     pub frame_bytes: usize,
-    /// Measure only this part (`render`: the cameras' costs); all parts when absent.
-    #[arg(long, value_parser = ["render"])]
+    /// Measure only this part (`render`: the cameras' costs; `perception`: a
+    /// rover's wavelet level and FSOFM recall); all parts when absent.
+    #[arg(long, value_parser = ["render", "perception"])]
     pub only: Option<String>,
 }
 

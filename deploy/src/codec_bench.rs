@@ -99,7 +99,7 @@ fn bench(args: &CodecBenchArgs, config: &protocol::config::MissionConfig, world:
     let (w16, h16) = (u16::try_from(w)?, u16::try_from(h)?);
     let mut rows = Vec::new();
     for (view, pose) in poses(args.seed, args.views as usize, world.terrain().size_m()).into_iter().enumerate() {
-        cams.render(world.terrain(), pose[0], pose[1], pose[2].to_radians(), &objects);
+        cams.render(world.terrain(), pose[0], pose[1], pose[2].to_radians(), &objects, false);
         let image = cams.stereo_image[..w * h].to_vec();
         let pgm = work.join(format!("view{view:02}.pgm"));
         if opj {

@@ -26,7 +26,7 @@ pub fn run(args: &ViewArgs) -> ExitCode {
         let mut objects = Vec::new();
         world.objects_in_view(None, &mut objects);
         let mut cams = Cameras::new(&config.rover);
-        cams.render(world.terrain(), x, y, heading_deg.to_radians(), &objects);
+        cams.render(world.terrain(), x, y, heading_deg.to_radians(), &objects, true);
         let canvas = compose(&cams, x, y, heading_deg);
         let file = std::fs::File::create(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
         canvas.write_png(std::io::BufWriter::new(file))?;

@@ -257,7 +257,13 @@ pub struct Command<'a> {
     pub participant: u8,
     pub drive: DriveCommand,
     pub arm: ArmAction,
+    /// Render the stereo pair for the next tick.
     pub want_images: bool,
+    /// With the stereo pair, also the goal camera's image. Rovers steer by
+    /// the goal sighting in the sensor frame and do not read the image, so
+    /// they do not ask for it: it was 78 µs of world CPU a look
+    /// (`bismarc bench`, `goal_render_us`).
+    pub want_goal_image: bool,
     #[serde(borrow)]
     pub radio_out: Vec<RadioFrame<'a>>,
     /// Mission events this participant saw this tick; the world stamps them.

@@ -518,6 +518,9 @@ impl Participant for Controller {
             drive,
             arm,
             want_images,
+            // The goal sighting in the sensor frame guides the approach; the
+            // goal camera's picture would go unread.
+            want_goal_image: false,
             radio_out: self.radio.frames(self.index),
             events: self.events.clone(),
             done: activity == RoverActivity::Done,

@@ -41,11 +41,18 @@ impl<'a> WorldScene<'a> {
             .filter(|r| {
                 let (dx, dy) = (r.x_m - x_m, r.y_m - y_m);
                 let ahead = dx * sin + dy * cos;
+                if r.diameter_m < MIN_ROCK_DIAMETER_M || ahead <= -r.diameter_m {
+                    return false;
+                }
+                // Most rocks are too small for their distance: a squared test
+                // with a margin rejects them before the exact `hypot` (which
+                // decides, as it always has, for the rest).
+                let reach = ROCK_RANGE_M.min(r.diameter_m / MIN_ROCK_ANGLE_RAD) * (1.0 + 1e-9);
+                if dx * dx + dy * dy > reach * reach {
+                    return false;
+                }
                 let d = dx.hypot(dy);
-                r.diameter_m >= MIN_ROCK_DIAMETER_M
-                    && ahead > -r.diameter_m
-                    && d <= ROCK_RANGE_M
-                    && r.diameter_m >= MIN_ROCK_ANGLE_RAD * d
+                d <= ROCK_RANGE_M && r.diameter_m >= MIN_ROCK_ANGLE_RAD * d
             })
             .map(|r| SceneObject {
                 x_m: r.x_m,
@@ -134,11 +141,21 @@ impl Cameras {
         }
     }
 
-    /// Renders the stereo pair and the goal camera from a pose.
-    pub fn render(&mut self, terrain: &Terrain, x_m: f64, y_m: f64, heading_rad: f64, others: &[SceneObject]) {
+    /// Renders the stereo pair, and the goal camera when `goal`, from a pose.
+    pub fn render(
+        &mut self,
+        terrain: &Terrain,
+        x_m: f64,
+        y_m: f64,
+        heading_rad: f64,
+        others: &[SceneObject],
+        goal: bool,
+    ) {
         let scene = WorldScene::around(terrain, x_m, y_m, heading_rad, others, &mut self.rocks);
         self.stereo.render_stereo(&scene, x_m, y_m, heading_rad, &mut self.stereo_image);
-        self.goal.render_mono(&scene, x_m, y_m, heading_rad, &mut self.goal_image);
+        if goal {
+            self.goal.render_mono(&scene, x_m, y_m, heading_rad, &mut self.goal_image);
+        }
     }
 }
 

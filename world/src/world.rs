@@ -25,6 +25,7 @@ use crate::terrain::{Terrain, TerrainError};
 use crate::view::Cameras;
 use crate::vitals::Vitals;
 use crate::zone::{CacheState, Zone};
+use views::Rendered;
 
 /// How close a rover must be to pick a cache up, or to the lander to drop it
 /// home: within the ring the rovers were deployed on (2–6 m out), since rocks
@@ -61,6 +62,7 @@ struct Staged {
     /// This tick's command arrived.
     fresh: bool,
     want_images: bool,
+    want_goal_image: bool,
     /// Frames to put on the air; buffers reused from tick to tick.
     radio: Vec<(MessageClass, Vec<u8>)>,
     radio_used: usize,
@@ -83,8 +85,9 @@ pub struct World {
     terrain: Arc<Terrain>,
     /// Each rover's cameras, made on its first request for images.
     cameras: Vec<Option<Box<Cameras>>>,
-    /// Whether participant i's images were rendered for the current tick.
-    rendered: Vec<bool>,
+    /// Whether participant i's images were rendered for the current tick:
+    /// none, the stereo pair, or the pair and the goal image.
+    rendered: Vec<Rendered>,
     /// Beacons the scout deployed, where they stand.
     beacons: Vec<Beacon>,
     /// What the rovers' receivers hear this tick (see `homing.rs`).
@@ -209,7 +212,7 @@ impl World {
         let mut world = Self {
             terrain: Arc::clone(&terrain),
             cameras: (0..participants.len()).map(|_| None).collect(),
-            rendered: vec![false; participants.len()],
+            rendered: vec![Rendered::None; participants.len()],
             beacons: Vec::new(),
             heard: Vec::new(),
             instruments: Vec::new(),
@@ -311,14 +314,17 @@ impl World {
             },
         };
         let images = match self.cameras.get(i).and_then(|c| c.as_deref()) {
-            Some(cams) if self.rendered[i] => Some(Images {
-                width: cams.stereo_model.width as u16,
-                height: cams.stereo_model.height as u16,
-                stereo: &cams.stereo_image,
-                goal_width: cams.goal_model.width as u16,
-                goal_height: cams.goal_model.height as u16,
-                goal: &cams.goal_image,
-            }),
+            Some(cams) if self.rendered[i] != Rendered::None => {
+                let goal = self.rendered[i] == Rendered::WithGoal;
+                Some(Images {
+                    width: cams.stereo_model.width as u16,
+                    height: cams.stereo_model.height as u16,
+                    stereo: &cams.stereo_image,
+                    goal_width: if goal { cams.goal_model.width as u16 } else { 0 },
+                    goal_height: if goal { cams.goal_model.height as u16 } else { 0 },
+                    goal: if goal { &cams.goal_image } else { &[] },
+                })
+            }
             _ => (!self.bench_payload.is_empty()).then(|| Images {
                 width: 256,
                 height: (self.bench_payload.len() / 512) as u16,
@@ -353,6 +359,7 @@ impl World {
         s.arm = command.arm;
         s.done = command.done;
         s.want_images = command.want_images;
+        s.want_goal_image = command.want_goal_image;
         s.fresh = true;
         s.radio_used = 0;
         for frame in &command.radio_out {
@@ -375,7 +382,8 @@ impl World {
             && command.radio_out.is_empty()
             && command.events.is_empty()
             && command.retire.is_empty()
-            && !command.want_images;
+            && !command.want_images
+            && !command.want_goal_image;
         s.asleep_until = command.asleep_until.filter(|_| quiet);
     }
 

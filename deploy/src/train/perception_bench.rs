@@ -13,6 +13,9 @@ const COPY_BYTES: usize = 64 << 20;
 
 pub struct PerceptionCost {
     pub perception_step_us: f64,
+    /// Medians of the step's two parts, measured apart.
+    pub wavelet_us: f64,
+    pub recall_us: f64,
     pub memory_floor_us: f64,
     pub memcpy_gbps: f64,
     pub weight_bytes: usize,
@@ -27,7 +30,7 @@ pub fn measure(steps: usize) -> anyhow::Result<PerceptionCost> {
     let pairs: Vec<Vec<u8>> = (0..8)
         .map(|k| {
             let f = f64::from(k);
-            cams.render(&terrain, size * (0.3 + 0.05 * f), size * (0.6 - 0.04 * f), f * 0.8, &[]);
+            cams.render(&terrain, size * (0.3 + 0.05 * f), size * (0.6 - 0.04 * f), f * 0.8, &[], false);
             cams.stereo_image.clone()
         })
         .collect();
@@ -35,20 +38,24 @@ pub fn measure(steps: usize) -> anyhow::Result<PerceptionCost> {
     let model = Model::embedded_default();
     let mut vision = Vision::new(&model.vision);
     let mut v = vec![0f32; vision.vector_len()];
-    let mut times: Vec<f64> = (0..steps.max(1))
-        .map(|i| {
-            let t = Instant::now();
-            vision.features(&pairs[i % pairs.len()], w, h, &mut v);
-            std::hint::black_box(model.map.recall(&v));
-            t.elapsed().as_secs_f64() * 1e6
-        })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    let perception_step_us = times[times.len() / 2];
+    let (mut steps_us, mut wavelet_us, mut recall_us) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..steps.max(1) {
+        let t = Instant::now();
+        vision.features(&pairs[i % pairs.len()], w, h, &mut v);
+        let mid = Instant::now();
+        std::hint::black_box(model.map.recall(&v));
+        let end = Instant::now();
+        steps_us.push((end - t).as_secs_f64() * 1e6);
+        wavelet_us.push((mid - t).as_secs_f64() * 1e6);
+        recall_us.push((end - mid).as_secs_f64() * 1e6);
+    }
+    let perception_step_us = median(&mut steps_us);
     let memcpy_gbps = memcpy_gbps();
     let weight_bytes = model.map.weight_bytes();
     Ok(PerceptionCost {
         perception_step_us,
+        wavelet_us: median(&mut wavelet_us),
+        recall_us: median(&mut recall_us),
         memory_floor_us: weight_bytes as f64 / (memcpy_gbps * 1e3),
         memcpy_gbps,
         weight_bytes,
@@ -69,4 +76,9 @@ fn memcpy_gbps() -> f64 {
         })
         .fold(f64::INFINITY, f64::min);
     COPY_BYTES as f64 / best / 1e9
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }

@@ -90,7 +90,7 @@ impl Scenes {
     }
 
     fn render(&mut self, shot: &Shot) -> Pair {
-        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &shot.caches);
+        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &shot.caches, false);
         let label = self.label(shot);
         Pair { label, stereo: self.cameras.stereo_image.clone() }
     }

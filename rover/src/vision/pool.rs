@@ -10,7 +10,8 @@
 
 /// Shrinks every value by `threshold` (to ≥ 0), then replaces it by the mean
 /// of the (2r+1)² square around it (zero outside the band); `scratch` holds
-/// at least `w·h` values. Running sums: four adds per value whatever `r`.
+/// at least `w·h` values. Running sums along rows, then along columns: four
+/// adds per value whatever `r`.
 pub fn shrink_and_pool(band: &mut [f32], w: usize, h: usize, r: usize, threshold: f32, scratch: &mut [f32]) {
     let n = w * h;
     let (band, scratch) = (&mut band[..n], &mut scratch[..n]);
@@ -34,20 +35,33 @@ pub fn shrink_and_pool(band: &mut [f32], w: usize, h: usize, r: usize, threshold
             }
         }
     }
-    // Columns: scratch → band, a row of sums at a time (contiguous, vectorises).
+    // Columns: scratch → band, a running sum of whole rows (contiguous,
+    // vectorises): row y is row y − 1 plus scratch row y + r, less scratch
+    // row y − r − 1, so the cost is two adds per value whatever `r`.
     band.fill(0.0);
-    for y in 0..h {
-        let lo = y.saturating_sub(r);
-        let hi = (y + r).min(h - 1);
-        let out = &mut band[y * w..(y + 1) * w];
-        for yy in lo..=hi {
-            for (o, &s) in out.iter_mut().zip(&scratch[yy * w..(yy + 1) * w]) {
-                *o += s;
+    for yy in 0..=r.min(h - 1) {
+        for (o, &v) in band[..w].iter_mut().zip(&scratch[yy * w..(yy + 1) * w]) {
+            *o += v;
+        }
+    }
+    for y in 1..h {
+        let (done, rest) = band.split_at_mut(y * w);
+        let (prev, out) = (&done[(y - 1) * w..], &mut rest[..w]);
+        out.copy_from_slice(prev);
+        if y + r < h {
+            for (o, &v) in out.iter_mut().zip(&scratch[(y + r) * w..(y + r + 1) * w]) {
+                *o += v;
             }
         }
-        for o in out.iter_mut() {
-            *o *= norm;
+        if y > r {
+            for (o, &v) in out.iter_mut().zip(&scratch[(y - r - 1) * w..(y - r) * w]) {
+                // Never below 0 by rounding: the sum is of values ≥ 0.
+                *o = (*o - v).max(0.0);
+            }
         }
+    }
+    for o in band.iter_mut() {
+        *o *= norm;
     }
 }
 
@@ -68,6 +82,31 @@ mod tests {
                 let inside = (2..=4).contains(&y) && (3..=5).contains(&x);
                 let want = if inside { each } else { 0.0 };
                 assert!((band[y * w + x] - want).abs() < 1e-6, "{x},{y}: {}", band[y * w + x]);
+            }
+        }
+    }
+
+    #[test]
+    fn the_running_sums_give_the_box_mean_of_a_direct_sum() {
+        for (w, h, r) in [(16, 8, 2), (13, 5, 6), (64, 32, 3), (4, 3, 0)] {
+            let raw: Vec<f32> = (0..w * h).map(|i| ((i * 37 % 101) as f32 / 50.0).powi(2)).collect();
+            let mut band = raw.clone();
+            let mut scratch = vec![0.0; w * h];
+            shrink_and_pool(&mut band, w, h, r, 0.3, &mut scratch);
+            let shrunk: Vec<f32> = raw.iter().map(|v| (v - 0.3).max(0.0)).collect();
+            let n = ((2 * r + 1) * (2 * r + 1)) as f32;
+            for y in 0..h {
+                for x in 0..w {
+                    let mut sum = 0.0;
+                    for yy in y.saturating_sub(r)..=(y + r).min(h - 1) {
+                        for xx in x.saturating_sub(r)..=(x + r).min(w - 1) {
+                            sum += shrunk[yy * w + xx];
+                        }
+                    }
+                    let want = if r == 0 { shrunk[y * w + x] } else { sum / n };
+                    let got = band[y * w + x];
+                    assert!((got - want).abs() <= 1e-5 * (1.0 + want), "{w}×{h} r {r} at {x},{y}: {got} vs {want}");
+                }
             }
         }
     }

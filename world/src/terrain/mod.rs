@@ -194,7 +194,7 @@ impl Terrain {
                     RockTile::rocks_of(&self.rocks, &self.patches, (tx, ty), &mut scratch);
                     out.extend(scratch.iter().filter(|r| inside(r)));
                 } else {
-                    out.extend(self.tile((tx, ty)).rocks.iter().filter(|r| inside(r)));
+                    self.tile((tx, ty)).rocks_in([x0, y0, x1, y1], out);
                 }
             }
         }

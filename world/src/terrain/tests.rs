@@ -140,6 +140,36 @@ fn terrain_default_zone_has_its_crater_population_and_relief() {
 }
 
 #[test]
+fn a_small_box_reads_its_generation_cells_and_finds_what_a_full_scan_finds() {
+    // The cell index of a tile must give the rocks, and their order, of a
+    // scan over the whole tile.
+    let t = default_terrain();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut found = 0;
+    for k in 0..300 {
+        let (x, y) = (rng.gen::<f64>() * 990.0, rng.gen::<f64>() * 990.0);
+        // Boxes from a few centimetres to two tiles, some on cell and tile edges.
+        let side = [0.05, 0.6, 2.5, 3.6, 7.0, 21.0][k % 6];
+        let (x, y) = if k % 5 == 0 { ((x / 2.5).round() * 2.5, (y / 10.0).round() * 10.0) } else { (x, y) };
+        let mut got = Vec::new();
+        t.rocks_in(x, y, x + side, y + side, &mut got);
+        let mut want = Vec::new();
+        let mut tile = Vec::new();
+        let span = |a: f64, b: f64| ((a / TILE_M).floor() as i64).max(0)..=((b / TILE_M).floor() as i64).min(99);
+        for ty in span(y, y + side) {
+            for tx in span(x, x + side) {
+                tile.clear();
+                RockTile::rocks_of(&t.rocks, &t.patches, (tx, ty), &mut tile);
+                want.extend(tile.iter().filter(|r| r.x_m >= x && r.x_m < x + side && r.y_m >= y && r.y_m < y + side));
+            }
+        }
+        assert_eq!(got, want, "box {k} at ({x}, {y}) of side {side}");
+        found += got.len();
+    }
+    assert!(found > 1000, "{found}");
+}
+
+#[test]
 fn terrain_is_deterministic_whatever_the_query_order() {
     // Acceptance 4: bit-for-bit equality, exact.
     let (a, b) = (default_terrain(), default_terrain());

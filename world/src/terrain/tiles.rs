@@ -33,8 +33,12 @@ struct Dome {
 #[derive(Debug)]
 pub(crate) struct RockTile {
     origin_m: [f64; 2],
-    /// Rocks centred in the tile, in generation order.
+    /// Rocks centred in the tile, in generation order (cell by cell, rows
+    /// south to north, cells west to east).
     pub rocks: Vec<Rock>,
+    /// Generation cell c's rocks are `rocks[cell_starts[c]..cell_starts[c + 1]]`,
+    /// c = row · CELLS + column: a query of a small box reads only its cells.
+    cell_starts: [u32; (CELLS * CELLS + 1) as usize],
     domes: Vec<Dome>,
     /// Bucket b's domes are `items[starts[b]..starts[b + 1]]`.
     starts: Vec<u32>,
@@ -54,7 +58,12 @@ impl RockTile {
     pub fn build(model: &RockModel, patches: &RockyMap, (tx, ty): (i64, i64)) -> Self {
         let origin_m = [tx as f64 * TILE_M, ty as f64 * TILE_M];
         let mut rocks = Vec::new();
-        Self::rocks_of(model, patches, (tx, ty), &mut rocks);
+        let mut cell_starts = [0u32; (CELLS * CELLS + 1) as usize];
+        for (c, start) in cell_starts.iter_mut().enumerate().skip(1) {
+            let (i, j) = ((c as i64 - 1) % CELLS, (c as i64 - 1) / CELLS);
+            model.cell_rocks((tx * CELLS + i, ty * CELLS + j), patches, &mut rocks);
+            *start = rocks.len() as u32;
+        }
         // Rocks of the ring of generation cells around the tile that reach into it.
         let mut halo = Vec::new();
         let last = model.cells_per_side();
@@ -105,7 +114,22 @@ impl RockTile {
                 }
             }
         }
-        Self { origin_m, rocks, domes, starts, items }
+        Self { origin_m, rocks, cell_starts, domes, starts, items }
+    }
+
+    /// Appends the rocks centred in `[x0, x1) × [y0, y1)` in generation
+    /// order, reading only the generation cells the box touches (a rock's
+    /// centre lies in its own cell, up to rounding: hence the margin).
+    pub fn rocks_in(&self, [x0, y0, x1, y1]: [f64; 4], out: &mut Vec<Rock>) {
+        const MARGIN_M: f64 = 1e-6;
+        let cell = |v: f64, origin: f64| (((v - origin) / CELL_M).floor() as i64).clamp(0, CELLS - 1) as usize;
+        let (i0, i1) = (cell(x0 - MARGIN_M, self.origin_m[0]), cell(x1 + MARGIN_M, self.origin_m[0]));
+        let (j0, j1) = (cell(y0 - MARGIN_M, self.origin_m[1]), cell(y1 + MARGIN_M, self.origin_m[1]));
+        let row = CELLS as usize;
+        for j in j0..=j1 {
+            let (a, b) = (self.cell_starts[j * row + i0] as usize, self.cell_starts[j * row + i1 + 1] as usize);
+            out.extend(self.rocks[a..b].iter().filter(|r| r.x_m >= x0 && r.x_m < x1 && r.y_m >= y0 && r.y_m < y1));
+        }
     }
 
     /// Height of the highest dome over a point of the tile.

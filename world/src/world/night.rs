@@ -34,6 +34,7 @@ impl World {
             s.fresh = true;
             s.arm = protocol::wire::ArmAction::None;
             s.want_images = false;
+            s.want_goal_image = false;
             s.radio_used = 0;
             s.events.clear();
             s.retire.clear();

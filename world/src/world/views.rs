@@ -12,12 +12,20 @@ use crate::view::Cameras;
 use crate::vitals::Vitals;
 use crate::zone::CacheState;
 
+/// Which of a participant's images were rendered for the current tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Rendered {
+    None,
+    Stereo,
+    WithGoal,
+}
+
 impl World {
     /// Renders the cameras of every rover that asked for images this tick;
     /// they arrive in its next tick.
     pub(super) fn render_requested(&mut self) {
         for i in 0..self.participants.len() {
-            self.rendered[i] = false;
+            self.rendered[i] = Rendered::None;
             let Some(body) = self.bodies[i].as_ref() else { continue };
             if !self.staged[i].want_images || !body.alive() {
                 continue;
@@ -28,8 +36,9 @@ impl World {
             self.scene_objects = objects;
             let rover_cfg = &self.config.rover;
             let cams = self.cameras[i].get_or_insert_with(|| Box::new(Cameras::new(rover_cfg)));
-            cams.render(&self.terrain, x, y, heading, &self.scene_objects);
-            self.rendered[i] = true;
+            let goal = self.staged[i].want_goal_image;
+            cams.render(&self.terrain, x, y, heading, &self.scene_objects, goal);
+            self.rendered[i] = if goal { Rendered::WithGoal } else { Rendered::Stereo };
         }
     }
 
