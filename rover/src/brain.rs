@@ -64,11 +64,14 @@ pub struct Brain {
     last_look: Option<u64>,
     best_goal_m: f32,
     last_target: Option<Target>,
-    /// The left image of the last look, kept for the site views the scout sends.
-    last_view: Vec<u8>,
+    /// The stereo pair of the last look: its left image is the site view the
+    /// scout sends, and a look at the same pair again (a rover held by a
+    /// rock, turning on the spot) reuses the memberships it gave.
+    last_pair: Vec<u8>,
     last_view_size: (u16, u16),
-    /// Figures for the log: looks taken.
+    /// Figures for the log: looks taken, and those that saw the last pair again.
     pub looks: u64,
+    pub repeated_looks: u64,
 }
 
 impl Brain {
@@ -91,9 +94,10 @@ impl Brain {
             last_look: None,
             best_goal_m: f32::INFINITY,
             last_target: None,
-            last_view: Vec::new(),
+            last_pair: Vec::new(),
             last_view_size: (0, 0),
             looks: 0,
+            repeated_looks: 0,
         }
     }
 
@@ -114,13 +118,18 @@ impl Brain {
         if images.stereo.len() != 2 * w * h || self.features.is_empty() {
             return;
         }
+        self.looks += 1;
+        // Levels 1–2 are pure functions of the pair: the same pair, the same memberships.
+        if self.last_pair == images.stereo {
+            self.repeated_looks += 1;
+            return;
+        }
         self.vision.features(images.stereo, w, h, &mut self.features);
-        // Sized once, on the first look; a copy of 32 KB per look.
-        self.last_view.resize(w * h, 0);
-        self.last_view.copy_from_slice(&images.stereo[..w * h]);
+        // Sized once, on the first look; a copy of 64 KB per look.
+        self.last_pair.resize(2 * w * h, 0);
+        self.last_pair.copy_from_slice(images.stereo);
         self.last_view_size = (images.width, images.height);
         self.memberships = self.map.recall(&self.features);
-        self.looks += 1;
     }
 
     /// Whether to ask the world for a stereo pair this tick (it arrives next tick).
@@ -232,10 +241,11 @@ impl Brain {
     /// scout's views of a cache site), if the rover has looked at all.
     pub fn compressed_view(&self, budget_bytes: usize) -> Option<Vec<u8>> {
         let (w, h) = self.last_view_size;
-        if self.last_view.is_empty() {
+        if self.last_pair.is_empty() {
             return None;
         }
-        match protocol::codec::encode(&self.last_view, w, h, budget_bytes) {
+        let left = &self.last_pair[..usize::from(w) * usize::from(h)];
+        match protocol::codec::encode(left, w, h, budget_bytes) {
             Ok(bytes) => Some(bytes),
             Err(e) => {
                 tracing::warn!(error = %e, "cannot compress the site view");
@@ -295,4 +305,43 @@ fn motion(heading_rad: f32, direction_rad: f32, speed_mps: f32) -> DriveCommand 
     let mut err = direction_rad - heading_rad;
     err = (err + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
     DriveCommand { speed_mps, turn_rate_radps: (err * TURN_GAIN).clamp(-MAX_TURN_RADPS, MAX_TURN_RADPS) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(seed: u32) -> Vec<u8> {
+        // A ground gradient with a bright block (a "rock") whose place depends on `seed`.
+        let (w, h) = (256usize, 128usize);
+        let mut px = vec![0u8; 2 * w * h];
+        for (i, p) in px.iter_mut().enumerate() {
+            let (x, y) = ((i % (w * h)) % w, (i % (w * h)) / w);
+            let rock = (x as u32).abs_diff(60 + 40 * seed) < 12 && y > 70 && y < 100;
+            *p = if rock { 230 } else { (90 + y / 2) as u8 };
+        }
+        px
+    }
+
+    fn images(px: &[u8]) -> Images<'_> {
+        Images { width: 256, height: 128, stereo: px, goal_width: 0, goal_height: 0, goal: &[] }
+    }
+
+    #[test]
+    fn a_look_at_the_same_pair_again_reuses_its_memberships() {
+        let mut brain = Brain::new(Model::embedded_default(), 1, &BrainSection::default());
+        let (a, b) = (pair(0), pair(3));
+        brain.perceive(Some(&images(&a)));
+        let from_a = brain.memberships();
+        brain.perceive(Some(&images(&b)));
+        let from_b = brain.memberships();
+        assert_ne!(from_a, from_b, "two different views should give different memberships");
+        assert_eq!(brain.repeated_looks, 0);
+        brain.perceive(Some(&images(&b)));
+        assert_eq!((brain.looks, brain.repeated_looks), (3, 1));
+        assert_eq!(brain.memberships(), from_b);
+        brain.perceive(Some(&images(&a)));
+        assert_eq!(brain.repeated_looks, 1);
+        assert_eq!(brain.memberships(), from_a, "levels 1–2 are a pure function of the pair");
+    }
 }

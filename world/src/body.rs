@@ -142,6 +142,12 @@ impl Body {
         let mut over: f64 = 0.0;
         for r in &self.rocks {
             let reach = HALF_SIZE_M + r.diameter_m / 2.0;
+            // Most rocks of the box are out of reach: a squared test with a
+            // margin passes them by before the exact `hypot`s decide.
+            let (dx, dy) = (r.x_m - nx, r.y_m - ny);
+            if dx * dx + dy * dy > reach * reach * (1.0 + 1e-9) {
+                continue;
+            }
             let now = (r.x_m - self.x_m).hypot(r.y_m - self.y_m);
             let next = (r.x_m - nx).hypot(r.y_m - ny);
             // Only rocks the move runs into count, not ones it leaves behind.

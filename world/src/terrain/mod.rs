@@ -44,6 +44,7 @@ use noise::{stream_rng, Stream};
 use patches::RockyMap;
 use render_grid::RenderGrid;
 use rocks::RockModel;
+pub use tiles::Sight;
 use tiles::{tile_of, RockTile, TileCache, CACHE_TILES, TILE_M};
 
 /// Largest grid the generated base heightfield uses per side.
@@ -180,6 +181,18 @@ impl Terrain {
     /// Rocks centred in `[x0, x1) × [y0, y1)`, appended to `out` tile by tile
     /// (south to north, west to east) in generation order.
     pub fn rocks_in(&self, x0: f64, y0: f64, x1: f64, y1: f64, out: &mut Vec<Rock>) {
+        self.rocks_in_sight(x0, y0, x1, y1, None, out);
+    }
+
+    /// [`Self::rocks_in`], less (at will) the rocks too small for `sight`
+    /// to make out: it keeps every rock of the box with D ≥ `per_m` · d, in
+    /// the same order. For cameras, whose view box holds mostly rocks too
+    /// small to see at their distance.
+    pub fn rocks_seen(&self, x0: f64, y0: f64, x1: f64, y1: f64, sight: Sight, out: &mut Vec<Rock>) {
+        self.rocks_in_sight(x0, y0, x1, y1, Some(sight), out);
+    }
+
+    fn rocks_in_sight(&self, x0: f64, y0: f64, x1: f64, y1: f64, sight: Option<Sight>, out: &mut Vec<Rock>) {
         let last = self.tiles_per_side - 1;
         let span = |a: f64, b: f64| (((a / TILE_M).floor() as i64).max(0), ((b / TILE_M).floor() as i64).min(last));
         let ((tx0, tx1), (ty0, ty1)) = (span(x0, x1), span(y0, y1));
@@ -194,7 +207,7 @@ impl Terrain {
                     RockTile::rocks_of(&self.rocks, &self.patches, (tx, ty), &mut scratch);
                     out.extend(scratch.iter().filter(|r| inside(r)));
                 } else {
-                    self.tile((tx, ty)).rocks_in([x0, y0, x1, y1], out);
+                    self.tile((tx, ty)).rocks_in([x0, y0, x1, y1], sight, out);
                 }
             }
         }

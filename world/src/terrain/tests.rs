@@ -170,6 +170,35 @@ fn a_small_box_reads_its_generation_cells_and_finds_what_a_full_scan_finds() {
 }
 
 #[test]
+fn a_camera_gets_every_rock_it_can_make_out_in_the_order_of_a_plain_query() {
+    let t = default_terrain();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut kept, mut all) = (0, 0);
+    for k in 0..60 {
+        let (x, y) = (20.0 + rng.gen::<f64>() * 940.0, 20.0 + rng.gen::<f64>() * 940.0);
+        let per_m = [0.05, 0.01, 0.2][k % 3];
+        let (x0, y0) = (x - 18.75 + rng.gen::<f64>() * 10.0, y - 18.75);
+        let (x1, y1) = (x0 + 37.5, y0 + 37.5);
+        let mut plain = Vec::new();
+        t.rocks_in(x0, y0, x1, y1, &mut plain);
+        let mut seen = Vec::new();
+        t.rocks_seen(x0, y0, x1, y1, Sight { eye: (x, y), per_m }, &mut seen);
+        let visible = |r: &Rock| r.diameter_m >= per_m * (r.x_m - x).hypot(r.y_m - y);
+        // The plain query's visible rocks, in its order, all in `seen`, and `seen` a subsequence of it.
+        let mut rest = plain.iter();
+        for r in &seen {
+            assert!(rest.any(|p| p == r), "view {k}: a rock out of order or not in the box");
+        }
+        let want: Vec<&Rock> = plain.iter().filter(|r| visible(r)).collect();
+        let got: Vec<&Rock> = seen.iter().filter(|r| visible(r)).collect();
+        assert_eq!(got, want, "view {k}");
+        kept += seen.len();
+        all += plain.len();
+    }
+    assert!(kept * 3 < all, "the tiers should leave out most rocks: {kept} of {all}");
+}
+
+#[test]
 fn terrain_is_deterministic_whatever_the_query_order() {
     // Acceptance 4: bit-for-bit equality, exact.
     let (a, b) = (default_terrain(), default_terrain());

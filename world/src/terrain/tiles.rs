@@ -20,6 +20,24 @@ const BUCKETS: usize = (TILE_M / BUCKET_M) as usize;
 /// Tiles the cache holds (about 25 MB at most for the densest rock fields).
 pub(crate) const CACHE_TILES: usize = 256;
 
+/// Diameters of the size tiers a tile indexes (see [`RockTile::rocks_in`]).
+const TIER_DIAMETERS_M: [f64; 3] = [0.15, 0.5, 1.25];
+
+/// One size tier: cell c's rocks are `rocks[items[starts[c]..starts[c + 1]]]`.
+#[derive(Debug, Default)]
+struct Tier {
+    items: Vec<u32>,
+    starts: [u32; (CELLS * CELLS + 1) as usize],
+}
+
+/// What a camera can make out: a rock of diameter D at distance d from
+/// `eye` is seen when D ≥ `per_m` · d.
+#[derive(Clone, Copy, Debug)]
+pub struct Sight {
+    pub eye: (f64, f64),
+    pub per_m: f64,
+}
+
 /// A dome relative to its tile's south-west corner, compact.
 #[derive(Clone, Copy, Debug)]
 struct Dome {
@@ -39,6 +57,10 @@ pub(crate) struct RockTile {
     /// Generation cell c's rocks are `rocks[cell_starts[c]..cell_starts[c + 1]]`,
     /// c = row · CELLS + column: a query of a small box reads only its cells.
     cell_starts: [u32; (CELLS * CELLS + 1) as usize],
+    /// The rocks of at least [`TIER_DIAMETERS_M`]`[t]`, by cell, as indices
+    /// into `rocks` in generation order: a camera far from a cell reads only
+    /// the rocks big enough to be seen from there.
+    tiers: [Tier; TIER_DIAMETERS_M.len()],
     domes: Vec<Dome>,
     /// Bucket b's domes are `items[starts[b]..starts[b + 1]]`.
     starts: Vec<u32>,
@@ -114,21 +136,56 @@ impl RockTile {
                 }
             }
         }
-        Self { origin_m, rocks, cell_starts, domes, starts, items }
+        let tiers = TIER_DIAMETERS_M.map(|min| {
+            let mut tier = Tier::default();
+            for c in 0..(CELLS * CELLS) as usize {
+                let cell = cell_starts[c]..cell_starts[c + 1];
+                tier.items.extend(cell.filter(|&k| rocks[k as usize].diameter_m >= min));
+                tier.starts[c + 1] = tier.items.len() as u32;
+            }
+            tier
+        });
+        Self { origin_m, rocks, cell_starts, tiers, domes, starts, items }
     }
 
     /// Appends the rocks centred in `[x0, x1) × [y0, y1)` in generation
     /// order, reading only the generation cells the box touches (a rock's
-    /// centre lies in its own cell, up to rounding: hence the margin).
-    pub fn rocks_in(&self, [x0, y0, x1, y1]: [f64; 4], out: &mut Vec<Rock>) {
+    /// centre lies in its own cell, up to rounding: hence the margin). With
+    /// `sight`, it may leave out rocks too small to be seen: a cell whose
+    /// nearest point is d from the eye gives only its rocks of the largest
+    /// tier below `per_m` · d, still in generation order.
+    pub fn rocks_in(&self, [x0, y0, x1, y1]: [f64; 4], sight: Option<Sight>, out: &mut Vec<Rock>) {
         const MARGIN_M: f64 = 1e-6;
         let cell = |v: f64, origin: f64| (((v - origin) / CELL_M).floor() as i64).clamp(0, CELLS - 1) as usize;
         let (i0, i1) = (cell(x0 - MARGIN_M, self.origin_m[0]), cell(x1 + MARGIN_M, self.origin_m[0]));
         let (j0, j1) = (cell(y0 - MARGIN_M, self.origin_m[1]), cell(y1 + MARGIN_M, self.origin_m[1]));
+        let inside = |r: &&Rock| r.x_m >= x0 && r.x_m < x1 && r.y_m >= y0 && r.y_m < y1;
         let row = CELLS as usize;
+        let Some(Sight { eye, per_m }) = sight else {
+            for j in j0..=j1 {
+                let (a, b) = (self.cell_starts[j * row + i0] as usize, self.cell_starts[j * row + i1 + 1] as usize);
+                out.extend(self.rocks[a..b].iter().filter(inside));
+            }
+            return;
+        };
         for j in j0..=j1 {
-            let (a, b) = (self.cell_starts[j * row + i0] as usize, self.cell_starts[j * row + i1 + 1] as usize);
-            out.extend(self.rocks[a..b].iter().filter(|r| r.x_m >= x0 && r.x_m < x1 && r.y_m >= y0 && r.y_m < y1));
+            for i in i0..=i1 {
+                let c = j * row + i;
+                let (cx, cy) = (self.origin_m[0] + i as f64 * CELL_M, self.origin_m[1] + j as f64 * CELL_M);
+                let gap = |e: f64, lo: f64| (lo - MARGIN_M - e).max(e - (lo + CELL_M + MARGIN_M)).max(0.0);
+                let seen_m = per_m * gap(eye.0, cx).hypot(gap(eye.1, cy)) * (1.0 - 1e-9);
+                match TIER_DIAMETERS_M.iter().rposition(|&d| d <= seen_m) {
+                    None => {
+                        let (a, b) = (self.cell_starts[c] as usize, self.cell_starts[c + 1] as usize);
+                        out.extend(self.rocks[a..b].iter().filter(inside));
+                    }
+                    Some(t) => {
+                        let tier = &self.tiers[t];
+                        let items = &tier.items[tier.starts[c] as usize..tier.starts[c + 1] as usize];
+                        out.extend(items.iter().map(|&k| &self.rocks[k as usize]).filter(inside));
+                    }
+                }
+            }
         }
     }
 

@@ -37,7 +37,7 @@ impl World {
             let rover_cfg = &self.config.rover;
             let cams = self.cameras[i].get_or_insert_with(|| Box::new(Cameras::new(rover_cfg)));
             let goal = self.staged[i].want_goal_image;
-            cams.render(&self.terrain, x, y, heading, &self.scene_objects, goal);
+            cams.render_if_changed(&self.terrain, x, y, heading, &self.scene_objects, goal);
             self.rendered[i] = if goal { Rendered::WithGoal } else { Rendered::Stereo };
         }
     }
