@@ -14,6 +14,11 @@ const PATH_SAMPLE_TICKS: u64 = 50;
 const HALF_SIZE_M: f64 = 0.3;
 /// Rocks smaller than this are driven over (SRR-like 200 mm ground clearance).
 pub const GROUND_CLEARANCE_M: f64 = 0.20;
+/// Half-side of the box of rocks a bump test looks at, around the next position.
+const BUMP_BOX_M: f64 = HALF_SIZE_M + 1.5;
+/// How far the next position may wander from where the rocks near the body
+/// were fetched before they are fetched again.
+const NEAR_MOVE_M: f64 = 0.5;
 /// Traction lost on rocks and rocky terrain (the paper's 5 %).
 const ROCKY_SLIP: f64 = 0.05;
 /// A drop steeper than this between two wheel positions is a fall.
@@ -48,7 +53,11 @@ pub struct Body {
     pub blocked_ticks: u64,
     /// Sampled positions, for map.png and the report.
     pub path: Vec<(f32, f32)>,
-    rocks: Vec<Rock>,
+    /// The rocks any bump test with its next position within
+    /// [`NEAR_MOVE_M`] of `near_at` can touch, in the order of
+    /// `Terrain::rocks_in` (fetched again when the body moves on).
+    near: Vec<Rock>,
+    near_at: Option<(f64, f64)>,
 }
 
 impl Body {
@@ -65,7 +74,8 @@ impl Body {
             damage: 0.0,
             blocked_ticks: 0,
             path: vec![(x_m as f32, y_m as f32)],
-            rocks: Vec::with_capacity(16),
+            near: Vec::with_capacity(64),
+            near_at: None,
         }
     }
 
@@ -130,17 +140,20 @@ impl Body {
         None
     }
 
+    /// What the move to (nx, ny) runs into: the rocks centred within
+    /// [`BUMP_BOX_M`] of it (each axis) that the body's footprint reaches there
+    /// and gets closer to.
     fn rock_ahead(&mut self, terrain: &Terrain, nx: f64, ny: f64) -> RockAhead {
-        self.rocks.clear();
-        terrain.rocks_in(
-            nx - HALF_SIZE_M - 1.5,
-            ny - HALF_SIZE_M - 1.5,
-            nx + HALF_SIZE_M + 1.5,
-            ny + HALF_SIZE_M + 1.5,
-            &mut self.rocks,
-        );
+        let moved_on =
+            self.near_at.is_none_or(|(cx, cy)| (nx - cx).abs() > NEAR_MOVE_M || (ny - cy).abs() > NEAR_MOVE_M);
+        if moved_on {
+            self.fetch_near(terrain, nx, ny);
+        }
+        // The box as it has always been computed (the same roundings).
+        let (x0, y0) = (nx - HALF_SIZE_M - 1.5, ny - HALF_SIZE_M - 1.5);
+        let (x1, y1) = (nx + HALF_SIZE_M + 1.5, ny + HALF_SIZE_M + 1.5);
         let mut over: f64 = 0.0;
-        for r in &self.rocks {
+        for r in self.near.iter().filter(|r| r.x_m >= x0 && r.x_m < x1 && r.y_m >= y0 && r.y_m < y1) {
             let reach = HALF_SIZE_M + r.diameter_m / 2.0;
             // Most rocks of the box are out of reach: a squared test with a
             // margin passes them by before the exact `hypot`s decide.
@@ -166,6 +179,25 @@ impl Body {
         }
     }
 
+    /// Fetches the rocks of every bump box around a point within
+    /// [`NEAR_MOVE_M`] of (cx, cy), less those no such point's footprint can
+    /// reach. Why: the bump test runs every tick, and a rover moves 3 cm a
+    /// tick at most; a fresh query each tick read some 600 rocks (several
+    /// generation cells, up to four tiles) to find the few within reach.
+    fn fetch_near(&mut self, terrain: &Terrain, cx: f64, cy: f64) {
+        const ROUNDING_M: f64 = 1e-6;
+        let half = BUMP_BOX_M + NEAR_MOVE_M + ROUNDING_M;
+        self.near.clear();
+        terrain.rocks_in(cx - half, cy - half, cx + half, cy + half, &mut self.near);
+        // Farthest a point within NEAR_MOVE_M (each axis) lies from the centre.
+        let wander = NEAR_MOVE_M * std::f64::consts::SQRT_2 + ROUNDING_M;
+        self.near.retain(|r| {
+            let reach = HALF_SIZE_M + r.diameter_m / 2.0 + wander;
+            (r.x_m - cx).powi(2) + (r.y_m - cy).powi(2) <= reach * reach * (1.0 + 1e-9)
+        });
+        self.near_at = Some((cx, cy));
+    }
+
     pub fn distance_to(&self, x_m: f64, y_m: f64) -> f64 {
         (self.x_m - x_m).hypot(self.y_m - y_m)
     }
@@ -184,6 +216,7 @@ impl Body {
     }
 }
 
+#[derive(Debug, PartialEq)]
 enum RockAhead {
     Clear,
     DrivenOver(f64),
@@ -230,5 +263,63 @@ mod tests {
         let m = Mobility { top_speed_mps: 0.3, tip_over_rad: -1.0 };
         let cause = b.drive(0, DriveCommand { speed_mps: 0.3, turn_rate_radps: 0.0 }, &t, m, 0.1);
         assert_eq!(cause, Some(DeathCause::Tipped));
+    }
+
+    /// The bump test as a fresh query each time (what the body's near rocks must reproduce).
+    fn rock_ahead_fresh(b: &Body, t: &Terrain, nx: f64, ny: f64) -> RockAhead {
+        let mut rocks = Vec::new();
+        t.rocks_in(
+            nx - HALF_SIZE_M - 1.5,
+            ny - HALF_SIZE_M - 1.5,
+            nx + HALF_SIZE_M + 1.5,
+            ny + HALF_SIZE_M + 1.5,
+            &mut rocks,
+        );
+        let mut over: f64 = 0.0;
+        for r in &rocks {
+            let reach = HALF_SIZE_M + r.diameter_m / 2.0;
+            let (now, next) = ((r.x_m - b.x_m).hypot(r.y_m - b.y_m), (r.x_m - nx).hypot(r.y_m - ny));
+            if next > reach || next >= now {
+                continue;
+            }
+            if r.height_m > GROUND_CLEARANCE_M {
+                return RockAhead::Blocks;
+            }
+            over = over.max(r.height_m);
+        }
+        if over > 0.0 {
+            RockAhead::DrivenOver(over)
+        } else {
+            RockAhead::Clear
+        }
+    }
+
+    #[test]
+    fn the_near_rocks_bump_as_a_fresh_query_does() {
+        let t = Terrain::new(&TerrainSection::default()).expect("the default terrain");
+        let mut b = Body::new(500.0, 500.0, 0.0);
+        let (mut bumps, mut blocks) = (0, 0);
+        for k in 0..30_000u64 {
+            // Wander: a new heading every 200 ticks, steps of 0 to 5 cm.
+            if k % 200 == 0 {
+                b.heading_rad = (k as f64 * 2.399).rem_euclid(std::f64::consts::TAU);
+            }
+            let step = 0.05 * ((k % 7) as f64 / 6.0);
+            let (nx, ny) = (b.x_m + step * b.heading_rad.sin(), b.y_m + step * b.heading_rad.cos());
+            let want = rock_ahead_fresh(&b, &t, nx, ny);
+            let got = b.rock_ahead(&t, nx, ny);
+            assert_eq!(got, want, "tick {k} at ({nx}, {ny})");
+            match got {
+                RockAhead::Blocks => blocks += 1,
+                RockAhead::DrivenOver(_) => bumps += 1,
+                RockAhead::Clear => {}
+            }
+            if got == RockAhead::Blocks {
+                b.heading_rad += 2.0;
+            } else {
+                (b.x_m, b.y_m) = (nx, ny);
+            }
+        }
+        assert!(bumps > 100 && blocks > 10, "the walk should meet rocks: {bumps} driven over, {blocks} blocked");
     }
 }
