@@ -46,8 +46,16 @@ pub struct Brain {
     vision: Vision,
     map: Fsofm,
     features: Vec<f32>,
-    /// The FSOFM's last answer: Forward, TurnRight, TurnLeft, BackUp, EitherDirection, Goal.
+    /// The FSOFM's answer to `last_pair` (Forward, TurnRight, TurnLeft,
+    /// BackUp, EitherDirection, Goal), once `pending` is false.
     memberships: [f32; 6],
+    /// Levels 1–2 of `last_pair` not run yet: they run when something reads
+    /// the memberships (see [`Brain::memberships`]).
+    pending: bool,
+    /// The winning action at the controller's last [`Brain::note`], and the
+    /// pair it was read from when that pair is no longer the last one.
+    noted: Noted,
+    noted_pair: Vec<u8>,
     find_cache: FindCache,
     follow: Follow,
     /// The bumper's escape legs, shared by both behaviours.
@@ -83,6 +91,9 @@ impl Brain {
             map: model.map,
             features,
             memberships: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            pending: false,
+            noted: Noted::Winner(0),
+            noted_pair: Vec::new(),
             find_cache: FindCache::new(seed),
             follow: Follow::new(),
             escape: Escape::new(seed),
@@ -101,9 +112,55 @@ impl Brain {
         }
     }
 
-    /// The last memberships, indexed like [`crate::fsofm::Action::ALL`].
-    pub fn memberships(&self) -> [f32; 6] {
+    /// The memberships of the last look, indexed like [`crate::fsofm::Action::ALL`].
+    ///
+    /// Levels 1–2 run here, on the first read after a look, not when the
+    /// pair arrives. Why: they are a pure function of the pair, and while the
+    /// FSOFM does not steer (`vision_steering` off) only a scout's landmarks
+    /// read them; a retrieval rover that follows or fetches would spend
+    /// two-thirds of a mission's perception on answers nobody reads. What is
+    /// read is what an eager look would have given, bit for bit.
+    pub fn memberships(&mut self) -> [f32; 6] {
+        if self.pending {
+            let (w, h) = (usize::from(self.last_view_size.0), usize::from(self.last_view_size.1));
+            self.vision.features(&self.last_pair, w, h, &mut self.features);
+            self.memberships = self.map.recall(&self.features);
+            self.pending = false;
+        }
         self.memberships
+    }
+
+    /// The controller's obstacle landmarks (paper §3: an action change is a
+    /// landmark): for a scout, the winning action now and at the last call,
+    /// `(before, now)`; `None`, reading nothing, for a rover that does not scout.
+    pub fn note(&mut self, scouting: bool) -> Option<(usize, usize)> {
+        if !scouting {
+            self.noted = Noted::Last;
+            return None;
+        }
+        let now = winner(&self.memberships());
+        let before = self.noted_winner();
+        self.noted = Noted::Winner(now);
+        Some((before, now))
+    }
+
+    /// The winning action at the last [`Self::note`] (for checkpoints).
+    pub fn noted_winner(&mut self) -> usize {
+        match self.noted {
+            Noted::Winner(a) => a,
+            Noted::Last => winner(&self.memberships()),
+            Noted::Kept => {
+                let (w, h) = (usize::from(self.last_view_size.0), usize::from(self.last_view_size.1));
+                self.vision.features(&self.noted_pair, w, h, &mut self.features);
+                // Only the features buffer is shared: the memberships held stay the last pair's.
+                winner(&self.map.recall(&self.features))
+            }
+        }
+    }
+
+    /// A restored controller's last winning action.
+    pub fn restore_noted(&mut self, action: usize) {
+        self.noted = Noted::Winner(action);
     }
 
     /// Keeps the day's clock (also while asleep, so *Night* is right at dawn).
@@ -124,12 +181,20 @@ impl Brain {
             self.repeated_looks += 1;
             return;
         }
-        self.vision.features(images.stereo, w, h, &mut self.features);
-        // Sized once, on the first look; a copy of 64 KB per look.
+        // The last note read the pair this one replaces: keep what it needs.
+        if self.noted == Noted::Last {
+            if self.pending {
+                std::mem::swap(&mut self.last_pair, &mut self.noted_pair);
+                self.noted = Noted::Kept;
+            } else {
+                self.noted = Noted::Winner(winner(&self.memberships));
+            }
+        }
+        // Sized once, on the first look (twice with a kept pair); a copy of 64 KB per look.
         self.last_pair.resize(2 * w * h, 0);
         self.last_pair.copy_from_slice(images.stereo);
         self.last_view_size = (images.width, images.height);
-        self.memberships = self.map.recall(&self.features);
+        self.pending = true;
     }
 
     /// Whether to ask the world for a stereo pair this tick (it arrives next tick).
@@ -164,7 +229,7 @@ impl Brain {
             self.last_target = Some(target);
         }
         let health = good_health(s.battery, s.internal_temp_c);
-        let memberships = if self.vision_steering { self.memberships } else { CLEAR_VIEW };
+        let memberships = if self.vision_steering { self.memberships() } else { CLEAR_VIEW };
         let dt_s = TICK_SECONDS as f32;
         let tilt_rad = tilt_from_level(s.accel_mps2, (s.speed_mps - self.last_speed_mps) / dt_s);
         self.last_speed_mps = s.speed_mps;
@@ -265,6 +330,20 @@ impl Brain {
     }
 }
 
+/// What [`Brain::note`] compares with: a winner already read, or the winner
+/// of the last pair (`Last`) or of the kept one (`Kept`), read when needed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Noted {
+    Winner(usize),
+    Last,
+    Kept,
+}
+
+/// The action of highest membership (ties: the last), as landmarks count it.
+pub fn winner(m: &[f32; 6]) -> usize {
+    (0..6).max_by(|&a, &b| m[a].total_cmp(&m[b])).unwrap_or(0)
+}
+
 fn same_goal(a: Target, b: Target) -> bool {
     match (a, b) {
         (Target::Leader { .. }, Target::Leader { .. }) => true,
@@ -312,15 +391,28 @@ mod tests {
     use super::*;
 
     fn pair(seed: u32) -> Vec<u8> {
-        // A ground gradient with a bright block (a "rock") whose place depends on `seed`.
+        // A ground gradient with a dark block (a "rock") whose place and size depend on `seed`.
         let (w, h) = (256usize, 128usize);
+        let (cx, half, top) = (20 + 53 * (seed % 5), 10 + 18 * (seed % 3), 40 + 13 * (seed % 4));
         let mut px = vec![0u8; 2 * w * h];
         for (i, p) in px.iter_mut().enumerate() {
             let (x, y) = ((i % (w * h)) % w, (i % (w * h)) / w);
-            let rock = (x as u32).abs_diff(60 + 40 * seed) < 12 && y > 70 && y < 100;
-            *p = if rock { 230 } else { (90 + y / 2) as u8 };
+            let rock = (x as u32).abs_diff(cx) < half && y as u32 > top;
+            let texture = ((x * 7 + y * 13) % 17) as u8;
+            *p = if rock { 60 + texture } else { (90 + y / 2) as u8 + texture };
         }
         px
+    }
+
+    #[test]
+    #[ignore = "prints the winners of the test pairs"]
+    fn winners_of_the_test_pairs() {
+        let mut b = Brain::new(Model::embedded_default(), 1, &BrainSection::default());
+        for k in 0..30 {
+            let p = pair(k);
+            b.perceive(Some(&images(&p)));
+            eprintln!("{k}: {}", winner(&b.memberships()));
+        }
     }
 
     fn images(px: &[u8]) -> Images<'_> {
@@ -343,5 +435,35 @@ mod tests {
         brain.perceive(Some(&images(&a)));
         assert_eq!(brain.repeated_looks, 1);
         assert_eq!(brain.memberships(), from_a, "levels 1–2 are a pure function of the pair");
+    }
+
+    #[test]
+    fn lazy_levels_one_and_two_give_the_landmark_changes_of_eager_ones() {
+        // `lazy` reads memberships only when a note needs them; `eager`
+        // reads them after every look, as a rover that steers by them does.
+        let config = BrainSection::default();
+        let (mut lazy, mut eager) =
+            (Brain::new(Model::embedded_default(), 1, &config), Brain::new(Model::embedded_default(), 1, &config));
+        // Winners (`winners_of_the_test_pairs`): back up, but turn right for pair(2).
+        let pairs: Vec<Vec<u8>> = [0, 2, 5, 2, 9].into_iter().map(pair).collect();
+        let mut last = winner(&eager.memberships());
+        let mut changes = 0;
+        for t in 0..400u32 {
+            // Looks at some ticks (some repeated), scouting in stretches.
+            let look = (t % 3 != 1).then(|| &pairs[((t * 7 + t / 11) % 5) as usize]);
+            let scouting = (t / 17) % 3 != 0;
+            for brain in [&mut lazy, &mut eager] {
+                brain.perceive(look.map(|p| images(p)).as_ref());
+            }
+            let now = winner(&eager.memberships());
+            let want = scouting.then_some((last, now));
+            last = now;
+            assert_eq!(lazy.note(scouting), want, "tick {t}");
+            changes += usize::from(want.is_some_and(|(a, b)| a != b));
+            if t % 29 == 0 {
+                assert_eq!(lazy.noted_winner(), last, "tick {t}: the winner a checkpoint keeps");
+            }
+        }
+        assert!(changes > 10, "the script should change the winner often: {changes}");
     }
 }

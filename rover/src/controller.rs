@@ -85,8 +85,6 @@ pub struct Controller {
     landmarks: LandmarkMap,
     /// Landmarks up to this sequence number are on the air already.
     landmarks_sent: u16,
-    /// The last FSOFM winner, to record an obstacle when it changes.
-    last_action: usize,
     /// The way out of traps the reactive behaviours cannot leave.
     detour: Detour,
     /// Whether the last tick's command moved the wheels.
@@ -146,7 +144,6 @@ impl Controller {
             heard_at: Vec::new(),
             landmarks: LandmarkMap::new(index, protocol::messages::Pose::default()),
             landmarks_sent: 0,
-            last_action: 0,
             detour: Detour::default(),
             driving: false,
             skipped: 0,
@@ -407,10 +404,9 @@ impl Controller {
     /// A change of the FSOFM's winner from *Forward* to an avoidance is an
     /// obstacle landmark (paper §3: detail only at obstacles and goals).
     fn note_obstacle(&mut self, s: &protocol::wire::SensorFrame) {
-        let m = self.brain.memberships();
-        let top = (0..6).max_by(|&a, &b| m[a].total_cmp(&m[b])).unwrap_or(0);
-        if top != self.last_action && self.scouting {
-            if let (Some(before), Some(after)) = (map_action(self.last_action), map_action(top)) {
+        let Some((last, top)) = self.brain.note(self.scouting) else { return };
+        if top != last {
+            if let (Some(before), Some(after)) = (map_action(last), map_action(top)) {
                 if before == MapAction::Forward && after != MapAction::Goal {
                     let (pitch, roll) = tilt(s.accel_mps2);
                     let reading = ObstacleReading {
@@ -427,7 +423,6 @@ impl Controller {
                 }
             }
         }
-        self.last_action = top;
     }
 
     /// Paper §5: wavelet-compressed views of the route, one every
@@ -451,7 +446,7 @@ impl Controller {
 
     fn record_cache(&mut self, s: protocol::wire::SensorFrame, cache: u8) {
         let m = self.brain.memberships();
-        let top = (0..6).max_by(|&a, &b| m[a].total_cmp(&m[b])).and_then(map_action).unwrap_or(MapAction::Goal);
+        let top = map_action(crate::brain::winner(&m)).unwrap_or(MapAction::Goal);
         let reading = crate::map::CacheReading { cache: Some(cache), range_m: [0.0; 16], classes: [top; 8] };
         let _ = self.landmarks.record_cache(s.odometry, &reading);
     }

@@ -51,7 +51,7 @@ impl ControllerState {
 
 impl Controller {
     /// The state to checkpoint; `None` before the brief came (nothing to carry on with yet).
-    pub fn checkpoint(&self) -> Option<ControllerState> {
+    pub fn checkpoint(&mut self) -> Option<ControllerState> {
         Some(ControllerState {
             index: self.index,
             role: self.role,
@@ -67,7 +67,7 @@ impl Controller {
             heard: self.heard.clone(),
             landmarks: self.landmarks.snapshot(),
             landmarks_sent: self.landmarks_sent,
-            last_action: self.last_action as u32,
+            last_action: self.brain.noted_winner() as u32,
             skipped: self.skipped,
         })
     }
@@ -92,7 +92,7 @@ impl Controller {
         c.scouting = state.scouting;
         c.heard = state.heard;
         c.landmarks_sent = state.landmarks_sent;
-        c.last_action = state.last_action as usize;
+        c.brain.restore_noted(state.last_action as usize);
         c.skipped = state.skipped;
         Ok(c)
     }
