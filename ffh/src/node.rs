@@ -153,6 +153,12 @@ impl Direction {
 /// gets `strength · max(0, cos(bin − bearing))`, so a bearing between two
 /// bins shares itself between them and the lobe covers ±90°.
 pub fn cosine_lobe(bearing_rad: f32, strength: f32) -> [f32; BINS] {
+    // A lobe of no strength is `strength` (±0, as the products would give it)
+    // in every bin; most of a tick's lobes are such (the stimuli of
+    // obstacles not seen), and eight cosines each were a tenth of a rover's CPU.
+    if strength == 0.0 {
+        return [strength; BINS];
+    }
     let mut out = [0.0; BINS];
     for (k, v) in out.iter_mut().enumerate() {
         *v = strength * (k as f32 * FRAC_PI_4 - bearing_rad).cos().max(0.0);
@@ -204,5 +210,18 @@ mod tests {
         assert_eq!(lobe[4], 0.0);
         let h = peak_heading(&lobe);
         assert!((h - FRAC_PI_4 / 2.0).abs() < 0.05, "peak {h}");
+    }
+
+    #[test]
+    fn a_lobe_of_no_strength_is_the_zero_the_products_give_bit_for_bit() {
+        for strength in [0.0f32, -0.0] {
+            for bearing in [0.0f32, 1.3, -2.9, 7.0, f32::NAN, f32::INFINITY] {
+                let fast = cosine_lobe(bearing, strength);
+                for (k, v) in fast.iter().enumerate() {
+                    let slow = strength * (k as f32 * FRAC_PI_4 - bearing).cos().max(0.0);
+                    assert_eq!(v.to_bits(), slow.to_bits(), "strength {strength:?}, bearing {bearing}, bin {k}");
+                }
+            }
+        }
     }
 }
