@@ -119,9 +119,11 @@ pub struct Cameras {
     pub goal_model: CameraModel,
     rocks: Vec<Rock>,
     /// What the images now show, for [`Self::render_if_changed`]: the pose,
-    /// the objects besides the rocks, and whether the goal image is of it too.
+    /// the objects besides the rocks within the cameras' reach, and whether
+    /// the goal image is of it too.
     shown: Option<(f64, f64, f64, bool)>,
     shown_others: Vec<SceneObject>,
+    within_reach: Vec<SceneObject>,
 }
 
 impl Default for Cameras {
@@ -145,6 +147,7 @@ impl Cameras {
             rocks: Vec::with_capacity(4096),
             shown: None,
             shown_others: Vec::new(),
+            within_reach: Vec::new(),
         }
     }
 
@@ -167,10 +170,12 @@ impl Cameras {
     }
 
     /// [`Self::render`] on the one `terrain` these cameras always look at,
-    /// skipped when the pose and the other objects are those of the images
-    /// already held. Why: a rendering is a pure function of them (no noise, a
-    /// fixed light), and a rover held by a rock or turning on the spot asks
-    /// for the same view again and again (about 40 % of a mission's looks).
+    /// skipped when the pose and the other objects within the cameras' reach
+    /// are those of the images already held. Why: a rendering is a pure
+    /// function of them (no noise, a fixed light, nothing drawn beyond
+    /// `max_range_m`), and a rover held by a rock or turning on the spot asks
+    /// for the same view again and again (about 40 % of a mission's looks)
+    /// while its teammates drive about elsewhere.
     pub fn render_if_changed(
         &mut self,
         terrain: &Terrain,
@@ -180,16 +185,21 @@ impl Cameras {
         others: &[SceneObject],
         goal: bool,
     ) {
+        // The renderer fetches objects by the same test with the cameras' range; a
+        // hair more here only ever renders again.
+        let reach = self.stereo_model.max_range_m.max(self.goal_model.max_range_m) * 1.001;
+        let near = |o: &&SceneObject| (o.x_m - x_m).powi(2) + (o.y_m - y_m).powi(2) <= reach * reach;
+        self.within_reach.clear();
+        self.within_reach.extend(others.iter().filter(near));
         let unchanged = self.shown.is_some_and(|(x, y, h, g)| {
-            x == x_m && y == y_m && h == heading_rad && (g || !goal) && self.shown_others == others
+            x == x_m && y == y_m && h == heading_rad && (g || !goal) && self.shown_others == self.within_reach
         });
         if unchanged {
             return;
         }
         self.render(terrain, x_m, y_m, heading_rad, others, goal);
         self.shown = Some((x_m, y_m, heading_rad, goal));
-        self.shown_others.clear();
-        self.shown_others.extend_from_slice(others);
+        std::mem::swap(&mut self.shown_others, &mut self.within_reach);
     }
 }
 
@@ -289,19 +299,27 @@ mod tests {
             (c.stereo_image, c.goal_image)
         };
         let mut cams = Cameras::default();
+        let rover =
+            |x_m, y_m| SceneObject { x_m, y_m, radius_m: 0.3, height_m: 0.35, shade: 200, kind: ObjectKind::Rover };
+        // A teammate 150 m off (out of reach: nothing to draw again), then one 4 m ahead.
+        let (far, ahead) =
+            ([cache, rover(650.0, 500.0)], [cache, rover(500.5 + 4.0 * 0.3f64.sin(), 500.0 + 4.0 * 0.3f64.cos())]);
         // Pose, then objects, then the goal camera change; then nothing does.
-        let steps: [(f64, &[SceneObject], bool); 5] = [
+        let steps: [(f64, &[SceneObject], bool); 7] = [
             (500.0, &[], false),
             (500.5, &[], false),
             (500.5, &[cache], false),
             (500.5, &[cache], true),
             (500.5, &[cache], false),
+            (500.5, &far, false),
+            (500.5, &ahead, false),
         ];
         for (k, &(x, others, goal)) in steps.iter().enumerate() {
             cams.render_if_changed(&terrain, x, 500.0, 0.3, others, goal);
             let (stereo, goal_image) = fresh(x, others, true);
             assert!(cams.stereo_image == stereo, "step {k}: the stereo pair is stale");
-            if goal || k == 4 {
+            // Steps 4 and 5 are skipped: the goal image of step 3 still holds.
+            if goal || k == 4 || k == 5 {
                 assert!(cams.goal_image == goal_image, "step {k}: the goal image is stale");
             }
         }
