@@ -12,7 +12,7 @@ use protocol::fault::FaultKind;
 use protocol::messages::{MessageClass, Pose};
 use protocol::names::Role;
 
-use protocol::wire::{ArmAction, Brief, CacheHint, Command, DriveCommand, Images, Notice, SensorFrame, Tick};
+use protocol::wire::{ArmAction, Brief, CacheHint, Command, DriveCommand, Notice, SensorFrame, Tick};
 
 use std::sync::Arc;
 
@@ -313,27 +313,7 @@ impl World {
                 ..SensorFrame::default()
             },
         };
-        let images = match self.cameras.get(i).and_then(|c| c.as_deref()) {
-            Some(cams) if self.rendered[i] != Rendered::None => {
-                let goal = self.rendered[i] == Rendered::WithGoal;
-                Some(Images {
-                    width: cams.stereo_model.width as u16,
-                    height: cams.stereo_model.height as u16,
-                    stereo: &cams.stereo_image,
-                    goal_width: if goal { cams.goal_model.width as u16 } else { 0 },
-                    goal_height: if goal { cams.goal_model.height as u16 } else { 0 },
-                    goal: if goal { &cams.goal_image } else { &[] },
-                })
-            }
-            _ => (!self.bench_payload.is_empty()).then(|| Images {
-                width: 256,
-                height: (self.bench_payload.len() / 512) as u16,
-                stereo: &self.bench_payload,
-                goal_width: 0,
-                goal_height: 0,
-                goal: &[],
-            }),
-        };
+        let images = self.images_for(i);
         let is_station = self.participants[i].role == Role::Lander;
         Tick {
             tick: self.tick,

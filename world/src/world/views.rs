@@ -2,7 +2,7 @@
 //! stereo pair and goal image rendered for the rovers that asked.
 
 use protocol::messages::Pose;
-use protocol::wire::{GoalSighting, SensorFrame};
+use protocol::wire::{GoalSighting, Images, SensorFrame};
 
 use super::World;
 use crate::body::Body;
@@ -39,6 +39,32 @@ impl World {
             let goal = self.staged[i].want_goal_image;
             cams.render_if_changed(&self.terrain, x, y, heading, &self.scene_objects, goal);
             self.rendered[i] = if goal { Rendered::WithGoal } else { Rendered::Stereo };
+        }
+    }
+
+    /// The images participant i gets this tick: its cameras' pair (and the
+    /// goal image when it asked for that too), or the bench's payload.
+    pub(super) fn images_for(&self, i: usize) -> Option<Images<'_>> {
+        match self.cameras.get(i).and_then(|c| c.as_deref()) {
+            Some(cams) if self.rendered[i] != Rendered::None => {
+                let goal = self.rendered[i] == Rendered::WithGoal;
+                Some(Images {
+                    width: cams.stereo_model.width as u16,
+                    height: cams.stereo_model.height as u16,
+                    stereo: &cams.stereo_image,
+                    goal_width: if goal { cams.goal_model.width as u16 } else { 0 },
+                    goal_height: if goal { cams.goal_model.height as u16 } else { 0 },
+                    goal: if goal { &cams.goal_image } else { &[] },
+                })
+            }
+            _ => (!self.bench_payload.is_empty()).then(|| Images {
+                width: 256,
+                height: (self.bench_payload.len() / 512) as u16,
+                stereo: &self.bench_payload,
+                goal_width: 0,
+                goal_height: 0,
+                goal: &[],
+            }),
         }
     }
 
