@@ -122,9 +122,7 @@ impl Brain {
     /// read is what an eager look would have given, bit for bit.
     pub fn memberships(&mut self) -> [f32; 6] {
         if self.pending {
-            let (w, h) = (usize::from(self.last_view_size.0), usize::from(self.last_view_size.1));
-            self.vision.features(&self.last_pair, w, h, &mut self.features);
-            self.memberships = self.map.recall(&self.features);
+            self.memberships = self.levels_one_and_two(false);
             self.pending = false;
         }
         self.memberships
@@ -149,13 +147,17 @@ impl Brain {
         match self.noted {
             Noted::Winner(a) => a,
             Noted::Last => winner(&self.memberships()),
-            Noted::Kept => {
-                let (w, h) = (usize::from(self.last_view_size.0), usize::from(self.last_view_size.1));
-                self.vision.features(&self.noted_pair, w, h, &mut self.features);
-                // Only the features buffer is shared: the memberships held stay the last pair's.
-                winner(&self.map.recall(&self.features))
-            }
+            // Only the features buffer is shared: the memberships held stay the last pair's.
+            Noted::Kept => winner(&self.levels_one_and_two(true)),
         }
+    }
+
+    /// Wavelet and FSOFM recall of the last pair, or of the kept one.
+    fn levels_one_and_two(&mut self, kept: bool) -> [f32; 6] {
+        let (w, h) = (usize::from(self.last_view_size.0), usize::from(self.last_view_size.1));
+        let pair = if kept { &self.noted_pair } else { &self.last_pair };
+        self.vision.features(pair, w, h, &mut self.features);
+        self.map.recall(&self.features)
     }
 
     /// A restored controller's last winning action.
