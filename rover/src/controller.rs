@@ -194,39 +194,44 @@ impl Controller {
                 _ => {}
             }
             if let RadioMessage::Dispatch { to, order } = message {
-                if to != self.index {
-                    continue;
-                }
-                match order {
-                    DispatchOrder::Retrieve { cache, x_m, y_m }
-                        if matches!(self.task, Task::Wait | Task::Follow { .. })
-                            || (self.role == Role::Retrieval
-                                && matches!(self.task, Task::Search { .. } | Task::Home)) =>
-                    {
-                        // A retrieval rover searching in the scout's stead fetches
-                        // what the lander sends it to (often the cache it just found,
-                        // the sighting that sent it home with no free site left).
-                        if self.role == Role::Retrieval {
-                            self.scouting = false;
-                        }
-                        self.task = Task::Fetch { cache, x_m, y_m };
-                    }
-                    DispatchOrder::Follow { leader } if self.task == Task::Wait => {
-                        self.task = Task::Follow { leader };
-                    }
-                    DispatchOrder::Scout if matches!(self.task, Task::Wait | Task::Follow { .. }) && !self.scouting => {
-                        // The lander's strategy saw the scout lost: take a site's search over.
-                        self.take_over(tick.sensors.pose, now_s);
-                    }
-                    DispatchOrder::GoHome
-                        if matches!(self.task, Task::Wait | Task::Follow { .. } | Task::Search { .. }) =>
-                    {
-                        self.scouting = false;
-                        self.task = Task::Home;
-                    }
-                    _ => {}
+                if to == self.index {
+                    self.obey(order, tick.sensors.pose, now_s);
                 }
             }
+        }
+    }
+
+    /// The lander's order, where the rover's task lets it take one.
+    fn obey(&mut self, order: DispatchOrder, pose: protocol::messages::Pose, now_s: f64) {
+        match order {
+            DispatchOrder::Retrieve { cache, x_m, y_m }
+                if matches!(self.task, Task::Wait | Task::Follow { .. })
+                    || (self.role == Role::Retrieval
+                        && matches!(self.task, Task::Search { .. } | Task::Home | Task::Done)) =>
+            {
+                // A retrieval rover searching in the scout's stead fetches
+                // what the lander sends it to (often the cache it just found,
+                // the sighting that sent it home with no free site left). One
+                // parked for good (`Done`) goes out again: the lander sends
+                // its rovers home when every cache *known* so far is back, and
+                // a scout still searching may find another after that.
+                if self.role == Role::Retrieval {
+                    self.scouting = false;
+                }
+                self.task = Task::Fetch { cache, x_m, y_m };
+            }
+            DispatchOrder::Follow { leader } if self.task == Task::Wait => {
+                self.task = Task::Follow { leader };
+            }
+            DispatchOrder::Scout if matches!(self.task, Task::Wait | Task::Follow { .. }) && !self.scouting => {
+                // The lander's strategy saw the scout lost: take a site's search over.
+                self.take_over(pose, now_s);
+            }
+            DispatchOrder::GoHome if matches!(self.task, Task::Wait | Task::Follow { .. } | Task::Search { .. }) => {
+                self.scouting = false;
+                self.task = Task::Home;
+            }
+            _ => {}
         }
     }
 

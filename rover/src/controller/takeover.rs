@@ -263,4 +263,24 @@ mod tests {
         let Task::Search { hint, .. } = c.next_search(Pose::default(), 700.0) else { panic!("no site taken") };
         assert_eq!(hint, 0, "the nearest site, though the silent rover held it");
     }
+
+    #[test]
+    fn a_retrieval_rover_parked_for_good_goes_out_for_a_cache_found_later() {
+        use protocol::messages::DispatchOrder;
+        // Campaign seed 1, mission 2: every cache known then was home, so
+        // the lander parked its rovers; the scout found the fourth a sol
+        // later, and the rover it sent stayed parked: 3 of 4, all alive.
+        let mut c = rover(2);
+        c.task = Task::Done;
+        c.obey(DispatchOrder::Retrieve { cache: 3, x_m: -250.0, y_m: 0.0 }, Pose::default(), 0.0);
+        assert_eq!(c.task, Task::Fetch { cache: 3, x_m: -250.0, y_m: 0.0 });
+        // Sending it home again parks nothing it is fetching.
+        c.obey(DispatchOrder::GoHome, Pose::default(), 1.0);
+        assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
+        // A scout that is done stays done.
+        let mut scout = Controller::new(0, Role::Scout);
+        scout.task = Task::Done;
+        scout.obey(DispatchOrder::Retrieve { cache: 3, x_m: 0.0, y_m: 0.0 }, Pose::default(), 0.0);
+        assert_eq!(scout.task, Task::Done);
+    }
 }
