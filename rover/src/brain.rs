@@ -401,7 +401,7 @@ mod tests {
             let (x, y) = ((i % (w * h)) % w, (i % (w * h)) / w);
             let rock = (x as u32).abs_diff(cx) < half && y as u32 > top;
             let texture = ((x * 7 + y * 13) % 17) as u8;
-            *p = if rock { 60 + texture } else { (90 + y / 2) as u8 + texture };
+            *p = if rock { 60 + texture } else { (170 + y / 3) as u8 + texture };
         }
         px
     }
@@ -446,8 +446,8 @@ mod tests {
         let config = BrainSection::default();
         let (mut lazy, mut eager) =
             (Brain::new(Model::embedded_default(), 1, &config), Brain::new(Model::embedded_default(), 1, &config));
-        // Winners (`winners_of_the_test_pairs`): back up, but turn right for pair(2).
-        let pairs: Vec<Vec<u8>> = [0, 2, 5, 2, 9].into_iter().map(pair).collect();
+        // Winners (`winners_of_the_test_pairs`): turn right, back up, turn left, back up, turn right.
+        let pairs: Vec<Vec<u8>> = [0, 5, 26, 5, 9].into_iter().map(pair).collect();
         let mut last = winner(&eager.memberships());
         let mut changes = 0;
         for t in 0..400u32 {

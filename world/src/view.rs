@@ -99,13 +99,26 @@ impl Scene for WorldScene<'_> {
     }
 }
 
-/// Ground gray: sand lighter than rocky patches, with a texture from the height
-/// so that stereo matching has something to hold on to.
+/// Ground gray: sand lighter than rocky patches, both lighter than the
+/// rocks (70–120), with a faint texture from the height.
+///
+/// Why this bright and this faint: the wavelet level sees edges, and the
+/// edge that matters is a rock's outline against the ground. With sand at
+/// 150 and a sawtooth of ±18 gray levels, the texture's contour bands were as
+/// strong in the details as the rocks; sand at 200, rocky ground at 160 and
+/// ±6 raised the FSOFM's held-out recall from 0.57 to 0.67 (`bismarc train
+/// --pairs 500 --seed 11`, the same labels).
 fn shade(rocky: bool, height_m: f64) -> u8 {
-    let base = if rocky { 105.0 } else { 150.0 };
-    // The fractional part (`f64::fract` is a libm call without SSE4.1).
+    let base = if rocky { 160.0 } else { 200.0 };
+    // The fractional part, in [0, 1) below the datum too (`f64::fract` is a
+    // libm call without SSE4.1, and keeps the sign: it made the ground below
+    // the datum 36 levels darker than above).
     let scaled = height_m * 9.1;
-    let texture = ((scaled - scaled as i64 as f64) - 0.5) * 36.0;
+    let mut t = scaled - scaled as i64 as f64;
+    if t < 0.0 {
+        t += 1.0;
+    }
+    let texture = (t - 0.5) * 12.0;
     (base + texture).clamp(0.0, 255.0) as u8
 }
 
