@@ -81,6 +81,8 @@ pub struct Controller {
     heard: Vec<Option<protocol::messages::Pose>>,
     /// When each participant's beacon was last heard (s); not checkpointed.
     heard_at: Vec<Option<f64>>,
+    /// What each participant's last beacon said it was doing; not checkpointed.
+    heard_activity: Vec<Option<RoverActivity>>,
     /// Obstacles and caches met, linked by odometry (paper §3).
     landmarks: LandmarkMap,
     /// Landmarks up to this sequence number are on the air already.
@@ -142,6 +144,7 @@ impl Controller {
             brain: Brain::new(model, seed ^ (u64::from(index) << 32), brain),
             heard: Vec::new(),
             heard_at: Vec::new(),
+            heard_activity: Vec::new(),
             landmarks: LandmarkMap::new(index, protocol::messages::Pose::default()),
             landmarks_sent: 0,
             detour: Detour::default(),
@@ -162,7 +165,7 @@ impl Controller {
         let now_s = protocol::clock::tick_to_seconds(tick.tick);
         for frame in &tick.radio_in {
             let Some(message) = self.radio.accept(frame) else { continue };
-            if let RadioMessage::Beacon { pose, role, .. } = &message {
+            if let RadioMessage::Beacon { pose, role, activity, .. } = &message {
                 if *role == Role::Scout && frame.sender != self.index {
                     self.scout_heard = Some((*pose, now_s));
                 }
@@ -173,8 +176,12 @@ impl Controller {
                 if self.heard_at.len() <= i {
                     self.heard_at.resize(i + 1, None);
                 }
+                if self.heard_activity.len() <= i {
+                    self.heard_activity.resize(i + 1, None);
+                }
                 self.heard[i] = Some(*pose);
                 self.heard_at[i] = Some(now_s);
+                self.heard_activity[i] = Some(*activity);
             }
             if let RadioMessage::Path { landmarks, .. } | RadioMessage::MapDelta { landmarks } = &message {
                 if frame.sender != self.index {

@@ -7,7 +7,7 @@
 //! the other takes the next open one.
 
 use protocol::event::EventKind;
-use protocol::messages::{Pose, RadioMessage};
+use protocol::messages::{Pose, RadioMessage, RoverActivity};
 use protocol::names::Role;
 
 use super::{Controller, Task, ROCKY_LABEL, SCOUT_ALIVE_S};
@@ -20,13 +20,26 @@ impl Controller {
         !self.reported.get(i).copied().unwrap_or(true) && !self.searched.get(i).copied().unwrap_or(false)
     }
 
-    /// Another rover holds the search of site `i`, and has been heard lately:
-    /// a claim dies with its claimant (a rover never heard since this one's
-    /// start or restart counts as alive).
+    /// Another rover holds the search of site `i`, has been heard lately, and
+    /// its beacon says it searches (or sleeps): a claim dies with its
+    /// claimant, and lapses when the claimant is sent to fetch a cache or
+    /// goes home. Why the second: a searcher that sights a cache claims the
+    /// next site and is then sent to fetch the cache; its claim kept the site
+    /// from everyone else until the lander, seeing every taker back, sent all
+    /// home with the site unsearched (campaign seed 1, mission 13 of
+    /// `59c9ad9`). A rover never heard since this one's start or restart
+    /// counts as alive and searching.
     fn claimed_by_other(&self, i: usize, now_s: f64) -> bool {
-        let alive =
-            |r: u8| self.heard_at.get(usize::from(r)).copied().flatten().is_none_or(|t| now_s - t < SCOUT_ALIVE_S);
-        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index && alive(r))
+        let heard = |r: u8| usize::from(r);
+        let alive = |r: u8| self.heard_at.get(heard(r)).copied().flatten().is_none_or(|t| now_s - t < SCOUT_ALIVE_S);
+        let searching = |r: u8| {
+            self.heard_activity
+                .get(heard(r))
+                .copied()
+                .flatten()
+                .is_none_or(|a| matches!(a, RoverActivity::Searching | RoverActivity::Sleeping))
+        };
+        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index && alive(r) && searching(r))
     }
 
     /// The next site to search from `pose`: the nearest open one no
@@ -282,5 +295,21 @@ mod tests {
         scout.task = Task::Done;
         scout.obey(DispatchOrder::Retrieve { cache: 3, x_m: 0.0, y_m: 0.0 }, Pose::default(), 0.0);
         assert_eq!(scout.task, Task::Done);
+    }
+
+    #[test]
+    fn a_claim_lapses_while_its_claimant_fetches_a_cache() {
+        use protocol::messages::RoverActivity;
+        let mut c = rover(2);
+        c.hear_takeover(1, 0, Pose::default(), 0.0);
+        c.heard_at = vec![None, Some(0.0)];
+        c.heard_activity = vec![None, Some(RoverActivity::Searching)];
+        assert!(c.claimed_by_other(0, 10.0), "a searcher's claim holds");
+        c.heard_activity[1] = Some(RoverActivity::Sleeping);
+        assert!(c.claimed_by_other(0, 10.0), "and holds through the night");
+        c.heard_activity[1] = Some(RoverActivity::Approaching);
+        assert!(!c.claimed_by_other(0, 10.0), "sent to fetch a cache, it searches no more");
+        let Task::Search { hint, .. } = c.next_search(Pose::default(), 10.0) else { panic!("no site taken") };
+        assert_eq!(hint, 0);
     }
 }
