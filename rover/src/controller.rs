@@ -79,10 +79,9 @@ pub struct Controller {
     brain: Brain,
     /// Last pose heard from each participant's beacon.
     heard: Vec<Option<protocol::messages::Pose>>,
-    /// When each participant's beacon was last heard (s); not checkpointed.
-    heard_at: Vec<Option<f64>>,
-    /// What each participant's last beacon said it was doing; not checkpointed.
-    heard_activity: Vec<Option<RoverActivity>>,
+    /// When each participant's beacon was last heard (s), and what it said
+    /// the participant was doing; not checkpointed.
+    heard_beacon: Vec<Option<(f64, RoverActivity)>>,
     /// Obstacles and caches met, linked by odometry (paper §3).
     landmarks: LandmarkMap,
     /// Landmarks up to this sequence number are on the air already.
@@ -143,8 +142,7 @@ impl Controller {
             scouting: role == Role::Scout,
             brain: Brain::new(model, seed ^ (u64::from(index) << 32), brain),
             heard: Vec::new(),
-            heard_at: Vec::new(),
-            heard_activity: Vec::new(),
+            heard_beacon: Vec::new(),
             landmarks: LandmarkMap::new(index, protocol::messages::Pose::default()),
             landmarks_sent: 0,
             detour: Detour::default(),
@@ -173,15 +171,11 @@ impl Controller {
                 if self.heard.len() <= i {
                     self.heard.resize(i + 1, None);
                 }
-                if self.heard_at.len() <= i {
-                    self.heard_at.resize(i + 1, None);
-                }
-                if self.heard_activity.len() <= i {
-                    self.heard_activity.resize(i + 1, None);
+                if self.heard_beacon.len() <= i {
+                    self.heard_beacon.resize(i + 1, None);
                 }
                 self.heard[i] = Some(*pose);
-                self.heard_at[i] = Some(now_s);
-                self.heard_activity[i] = Some(*activity);
+                self.heard_beacon[i] = Some((now_s, *activity));
             }
             if let RadioMessage::Path { landmarks, .. } | RadioMessage::MapDelta { landmarks } = &message {
                 if frame.sender != self.index {

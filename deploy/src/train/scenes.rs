@@ -85,8 +85,6 @@ pub struct Scenes {
     cameras: Cameras,
     near: Vec<Rock>,
     centre: (f64, f64),
-    /// Height of the cameras above the ground.
-    mast_m: f64,
 }
 
 impl Scenes {
@@ -95,9 +93,7 @@ impl Scenes {
         let mut rocks = Vec::new();
         terrain.rocks_in(c - REGION_HALF_M, c - REGION_HALF_M, c + REGION_HALF_M, c + REGION_HALF_M, &mut rocks);
         rocks.retain(|r| r.diameter_m > 0.6 && r.height_m > 0.3);
-        let cameras = Cameras::new(rover);
-        let mast_m = cameras.stereo_model.mount_height_m;
-        Self { terrain, big_rocks: rocks, cameras, near: Vec::new(), centre: (c, c), mast_m }
+        Self { terrain, big_rocks: rocks, cameras: Cameras::new(rover), near: Vec::new(), centre: (c, c) }
     }
 
     pub fn image_size(&self) -> (usize, usize) {
@@ -219,7 +215,7 @@ impl Scenes {
         let reach = LOOM_REACH_M;
         self.near.clear();
         self.terrain.rocks_in(shot.x - reach, shot.y - reach, shot.x + reach, shot.y + reach, &mut self.near);
-        let mast = self.mast_m;
+        let mast = self.cameras.stereo_model.mount_height_m;
         let (mut left, mut centre, mut right) = (false, false, false);
         let (c, f) = (CENTRE_DEG.to_radians(), FIELD_DEG.to_radians());
         for rock in &self.near {

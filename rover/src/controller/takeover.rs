@@ -30,16 +30,12 @@ impl Controller {
     /// `59c9ad9`). A rover never heard since this one's start or restart
     /// counts as alive and searching.
     fn claimed_by_other(&self, i: usize, now_s: f64) -> bool {
-        let heard = |r: u8| usize::from(r);
-        let alive = |r: u8| self.heard_at.get(heard(r)).copied().flatten().is_none_or(|t| now_s - t < SCOUT_ALIVE_S);
-        let searching = |r: u8| {
-            self.heard_activity
-                .get(heard(r))
-                .copied()
-                .flatten()
-                .is_none_or(|a| matches!(a, RoverActivity::Searching | RoverActivity::Sleeping))
+        let holds = |r: u8| {
+            self.heard_beacon.get(usize::from(r)).copied().flatten().is_none_or(|(t, activity)| {
+                now_s - t < SCOUT_ALIVE_S && matches!(activity, RoverActivity::Searching | RoverActivity::Sleeping)
+            })
         };
-        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index && alive(r) && searching(r))
+        self.claims.get(i).copied().flatten().is_some_and(|r| r != self.index && holds(r))
     }
 
     /// The next site to search from `pose`: the nearest open one no
@@ -137,7 +133,7 @@ impl Controller {
 
 #[cfg(test)]
 mod tests {
-    use protocol::messages::Pose;
+    use protocol::messages::{Pose, RoverActivity};
     use protocol::names::Role;
     use protocol::wire::{Brief, CacheHint, CrudeBrief};
 
@@ -269,8 +265,8 @@ mod tests {
         for s in 0..4 {
             c.hear_takeover(1, s, Pose::default(), 0.0);
         }
-        // Rover 1 was heard at t = 0 s and not since.
-        c.heard_at = vec![None, Some(0.0)];
+        // Rover 1 was heard at t = 0 s, searching, and not since.
+        c.heard_beacon = vec![None, Some((0.0, RoverActivity::Searching))];
         assert!(c.claimed_by_other(0, 100.0), "heard lately: its claims hold");
         assert!(!c.claimed_by_other(0, 700.0), "silent ten minutes: its claims are void");
         let Task::Search { hint, .. } = c.next_search(Pose::default(), 700.0) else { panic!("no site taken") };
@@ -299,15 +295,13 @@ mod tests {
 
     #[test]
     fn a_claim_lapses_while_its_claimant_fetches_a_cache() {
-        use protocol::messages::RoverActivity;
         let mut c = rover(2);
         c.hear_takeover(1, 0, Pose::default(), 0.0);
-        c.heard_at = vec![None, Some(0.0)];
-        c.heard_activity = vec![None, Some(RoverActivity::Searching)];
+        c.heard_beacon = vec![None, Some((0.0, RoverActivity::Searching))];
         assert!(c.claimed_by_other(0, 10.0), "a searcher's claim holds");
-        c.heard_activity[1] = Some(RoverActivity::Sleeping);
+        c.heard_beacon[1] = Some((0.0, RoverActivity::Sleeping));
         assert!(c.claimed_by_other(0, 10.0), "and holds through the night");
-        c.heard_activity[1] = Some(RoverActivity::Approaching);
+        c.heard_beacon[1] = Some((0.0, RoverActivity::Approaching));
         assert!(!c.claimed_by_other(0, 10.0), "sent to fetch a cache, it searches no more");
         let Task::Search { hint, .. } = c.next_search(Pose::default(), 10.0) else { panic!("no site taken") };
         assert_eq!(hint, 0);
