@@ -200,8 +200,13 @@ impl Brain {
     }
 
     /// Whether to ask the world for a stereo pair this tick (it arrives next tick).
-    pub fn wants_look(&mut self, tick: u64, moving: bool, goal_m: Option<f32>) -> bool {
-        if !moving {
+    ///
+    /// `scouting`: the landmarks and the site views read what the rover sees.
+    /// A rover that only follows or fetches looks only when its memberships
+    /// steer (`vision_steering`): a pair nobody reads is a render the world
+    /// would pay for nothing (rendering is the world's largest cost).
+    pub fn wants_look(&mut self, tick: u64, moving: bool, scouting: bool, goal_m: Option<f32>) -> bool {
+        if !moving || !(scouting || self.vision_steering) {
             return false;
         }
         let close = goal_m.is_some_and(|d| d <= self.close_range_m);
@@ -437,6 +442,22 @@ mod tests {
         brain.perceive(Some(&images(&a)));
         assert_eq!(brain.repeated_looks, 1);
         assert_eq!(brain.memberships(), from_a, "levels 1–2 are a pure function of the pair");
+    }
+
+    #[test]
+    fn only_a_rover_whose_brain_reads_the_view_asks_for_one() {
+        let period = (BrainSection::default().perception_period_s / TICK_SECONDS).round() as u64;
+        let looks = |config: &BrainSection, scouting: bool| {
+            let mut brain = Brain::new(Model::embedded_default(), 1, config);
+            (0..10 * period).filter(|&t| brain.wants_look(t, true, scouting, None)).count()
+        };
+        let bumper = BrainSection::default();
+        assert_eq!(looks(&bumper, true), 10, "a scout looks once a period");
+        assert_eq!(looks(&bumper, false), 0, "a rover that follows or fetches by its bumper reads no view");
+        let steering = BrainSection { vision_steering: true, ..BrainSection::default() };
+        assert_eq!(looks(&steering, false), 10, "memberships that steer are read by every rover");
+        let mut parked = Brain::new(Model::embedded_default(), 1, &bumper);
+        assert!(!parked.wants_look(0, false, true, None), "a rover standing still does not look");
     }
 
     #[test]

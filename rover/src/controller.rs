@@ -497,7 +497,7 @@ impl Participant for Controller {
         // ends when the view or the rover's state changes.
         let moving = !matches!(self.task, Task::Wait | Task::Done);
         let goal_m = tick.sensors.goal.map(|g| g.range_m);
-        let want_images = self.brain.wants_look(tick.tick, moving, goal_m);
+        let want_images = self.brain.wants_look(tick.tick, moving, self.scouting, goal_m);
         if tick.tick.is_multiple_of(PATH_PERIOD_TICKS) && self.landmarks.next_seq() != self.landmarks_sent {
             let landmarks = self.landmarks.segment_since(self.landmarks_sent);
             self.landmarks_sent = self.landmarks.next_seq();
