@@ -87,6 +87,7 @@ fn a_campaign_resumes_exports_and_replays() {
 
     // Mission 1 alone, with the command its row gives, makes the same events.
     let rerun = column(&three, "rerun")[1].to_owned();
+    assert!(rerun.ends_with(&format!("--seed {}", seeds[1])), "the seed column is the rerun's seed: {rerun}");
     let words: Vec<&str> = rerun.split_whitespace().collect();
     assert_eq!(words[..2], ["bismarc", "run"]);
     let replay = s.path("replay");
@@ -98,6 +99,13 @@ fn a_campaign_resumes_exports_and_replays() {
     assert!(alone.status.success(), "{rerun}: {}", text(&alone));
     let log = std::fs::read(replay.join("events.jsonl")).expect("events.jsonl");
     assert_eq!(fnv(&log), column(&three, "events_fnv")[1], "`{rerun}` gave other events than the campaign");
+
+    // This build replays the store: it may resume it.
+    let verified = campaign(&["verify", "--db", db_s, "--missions", "2", "--jobs", "2"]);
+    assert!(verified.status.success(), "{}", text(&verified));
+    let said = String::from_utf8_lossy(&verified.stdout);
+    assert_eq!(said.matches("same events").count(), 2, "{said}");
+    assert!(said.contains(&format!("mission 2 (seed {}): same events", seeds[2])), "{said}");
 
     // Bad input: nothing is overwritten, the file and the difference are named.
     let other = campaign(&[
@@ -125,6 +133,9 @@ fn a_campaign_resumes_exports_and_replays() {
     let refused = campaign(&["--config", config, "--missions", "1", "--db", foreign.to_str().unwrap(), "--out", out_s]);
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("notes.sqlite"), "{}", text(&refused));
+    let unverifiable = campaign(&["verify", "--db", foreign.to_str().unwrap()]);
+    assert_eq!(unverifiable.status.code(), Some(2), "{}", text(&unverifiable));
+    assert!(String::from_utf8_lossy(&unverifiable.stderr).contains("notes.sqlite"), "{}", text(&unverifiable));
     assert_eq!(std::fs::read_to_string(&foreign).unwrap(), "not a database at all, just notes\n");
     let unknown = campaign(&["--missions", "1", "--no-such-flag"]);
     assert_eq!(unknown.status.code(), Some(2), "{}", text(&unknown));

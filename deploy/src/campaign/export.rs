@@ -70,6 +70,8 @@ pub fn to_csv(store: &Store) -> rusqlite::Result<String> {
     let mut rows = q.query([CAMPAIGN])?;
     while let Some(r) = rows.next()? {
         let mut cells: Vec<String> = (0..n).map(|i| r.get_ref(i).map(field)).collect::<Result<_, _>>()?;
+        // SQLite keeps the u64 seed in an i64: half of all seeds read back negative.
+        cells[1] = (r.get::<_, i64>(1)? as u64).to_string();
         let idx: i64 = r.get(0)?;
         cells.push(quote(&fates.get(&idx).map(|f| f.join(" ")).unwrap_or_default()));
         let by_class = radio.get(&(idx as u32));

@@ -21,6 +21,7 @@ pub(crate) mod runner;
 mod seeds;
 mod store;
 mod table;
+mod verify;
 
 pub use seeds::{mission_seed, KillSpec};
 
@@ -37,6 +38,22 @@ pub enum CampaignSub {
     /// Write a campaign store's missions as CSV, one row per mission.
     #[command(after_help = "Examples:\n  bismarc campaign export --db c.sqlite --csv c.csv")]
     Export(ExportArgs),
+    /// Replay some of a store's missions and compare their events: may this build resume it?
+    #[command(after_help = "Examples:\n  bismarc campaign verify --db campaign/results.sqlite --missions 3")]
+    Verify(VerifyArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// The campaign store to check.
+    #[arg(long)]
+    pub db: PathBuf,
+    /// Missions replayed, spread over the store (first and last included).
+    #[arg(long, default_value_t = 3)]
+    pub missions: u32,
+    /// Missions run at once. Default: the number of cores.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub jobs: Option<u32>,
 }
 
 #[derive(Debug, Args)]
@@ -93,6 +110,7 @@ pub struct CampaignArgs {
 pub fn main(cmd: &CampaignCommand) -> ExitCode {
     let result = match &cmd.sub {
         Some(CampaignSub::Export(a)) => export::run(a),
+        Some(CampaignSub::Verify(a)) => verify::run(a),
         None => run(&cmd.run),
     };
     match result {

@@ -102,6 +102,13 @@ pub struct Identity {
     pub config_source: String,
 }
 
+/// The campaign row as written: its seed, `--kill` flags and config as JSON.
+pub struct Recorded {
+    pub seed: u64,
+    pub kills: String,
+    pub config_json: String,
+}
+
 pub struct Store {
     path: PathBuf,
     conn: Connection,
@@ -152,15 +159,7 @@ impl Store {
     /// Records the campaign, or checks that this command is the campaign
     /// already recorded (naming the first setting that differs).
     pub fn ensure_campaign(&self, id: &Identity) -> Result<(), StoreError> {
-        let row = self
-            .conn
-            .query_row("SELECT seed, kills, config_json FROM campaign WHERE id = ?1", [CAMPAIGN], |r| {
-                Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, String>(2)?))
-            })
-            .map(Some)
-            .or_else(|e| if e == rusqlite::Error::QueryReturnedNoRows { Ok(None) } else { Err(e) })
-            .map_err(self.sql())?;
-        let Some((seed, kills, config_json)) = row else {
+        let Some(Recorded { seed, kills, config_json }) = self.recorded()? else {
             let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
             self.conn
                 .execute(
@@ -182,7 +181,7 @@ impl Store {
         let mismatch = |key: &str, db: String, given: String| {
             Err(StoreError::Mismatch { path: self.path.clone(), key: key.to_owned(), db, given })
         };
-        if seed as u64 != id.seed {
+        if seed != id.seed {
             return mismatch("--seed", seed.to_string(), id.seed.to_string());
         }
         if kills != id.kills {
@@ -194,6 +193,29 @@ impl Store {
             return mismatch(&format!("config key `{key}`"), db, given);
         }
         Ok(())
+    }
+
+    /// The campaign this store records, if any.
+    pub fn recorded(&self) -> Result<Option<Recorded>, StoreError> {
+        self.conn
+            .query_row("SELECT seed, kills, config_json FROM campaign WHERE id = ?1", [CAMPAIGN], |r| {
+                Ok(Recorded { seed: r.get::<_, i64>(0)? as u64, kills: r.get(1)?, config_json: r.get(2)? })
+            })
+            .map(Some)
+            .or_else(|e| if e == rusqlite::Error::QueryReturnedNoRows { Ok(None) } else { Err(e) })
+            .map_err(self.sql())
+    }
+
+    /// Every finished mission's (index, seed, events digest), by index.
+    pub fn digests(&self) -> Result<Vec<(u32, u64, String)>, StoreError> {
+        let mut q = self
+            .conn
+            .prepare("SELECT idx, seed, events_fnv FROM mission WHERE campaign = ?1 ORDER BY idx")
+            .map_err(self.sql())?;
+        let rows = q
+            .query_map([CAMPAIGN], |r| Ok((r.get::<_, i64>(0)? as u32, r.get::<_, i64>(1)? as u64, r.get(2)?)))
+            .map_err(self.sql())?;
+        rows.collect::<Result<_, _>>().map_err(self.sql())
     }
 
     /// Indices of the missions already finished.
