@@ -33,8 +33,11 @@ const MAX_TURN_RADPS: f32 = 0.5;
 pub enum Target {
     /// A place to pass through (a search waypoint, the lander): no crawl near it.
     Waypoint { x_m: f32, y_m: f32 },
-    /// A cache: beacon guidance, then visual guidance and a 1 cm/s approach.
-    Cache { x_m: f32, y_m: f32 },
+    /// Cache `cache`: beacon guidance, then visual guidance and a 1 cm/s
+    /// approach. The goal camera guides only when it sees this cache: a
+    /// rover sent for one cache that steered to whichever lay nearest picked
+    /// up another rover's cache and then waited at its own for ever.
+    Cache { cache: u8, x_m: f32, y_m: f32 },
     /// Another rover to follow (Mataric's follow), from its last beacon.
     Leader { x_m: f32, y_m: f32 },
     /// Stand still.
@@ -256,7 +259,7 @@ impl Brain {
         let (bearing, distance, visual) = match target {
             Target::Stay => (None, None, false),
             Target::Waypoint { x_m, y_m } => (Some(bearing_to(pose, x_m, y_m)), None, false),
-            Target::Cache { x_m, y_m } => match s.goal {
+            Target::Cache { cache, x_m, y_m } => match s.goal.filter(|g| g.cache == cache) {
                 Some(g) => (Some(pose.heading_rad + g.bearing_rad), Some(g.range_m), true),
                 None => {
                     let d = (x_m - pose.x_m).hypot(y_m - pose.y_m);
@@ -360,7 +363,9 @@ fn same_goal(a: Target, b: Target) -> bool {
 
 fn target_point(t: Target) -> Option<(f32, f32)> {
     match t {
-        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m } | Target::Leader { x_m, y_m } => Some((x_m, y_m)),
+        Target::Waypoint { x_m, y_m } | Target::Cache { x_m, y_m, .. } | Target::Leader { x_m, y_m } => {
+            Some((x_m, y_m))
+        }
         Target::Stay => None,
     }
 }
@@ -424,6 +429,29 @@ mod tests {
 
     fn images(px: &[u8]) -> Images<'_> {
         Images { width: 256, height: 128, stereo: px, goal_width: 0, goal_height: 0, goal: &[] }
+    }
+
+    #[test]
+    fn a_rover_sent_for_one_cache_does_not_stop_at_another_in_sight() {
+        use protocol::wire::{GoalSighting, SensorFrame};
+        let frame = |cache| SensorFrame {
+            battery: 1.0,
+            internal_temp_c: 20.0,
+            daylight: true,
+            // A cache 0.2 m dead ahead, close enough to pick up.
+            goal: Some(GoalSighting { cache, range_m: 0.2, bearing_rad: 0.0 }),
+            ..SensorFrame::default()
+        };
+        // Sent for cache 2, 40 m to the east (the rover faces north).
+        let target = Target::Cache { cache: 2, x_m: 40.0, y_m: 0.0 };
+        let mut brain = Brain::new(Model::embedded_default(), 1, &BrainSection::default());
+        let (_, d) = brain.steer(&frame(2), target, 1.0, false, [0.0; 8]);
+        assert!(d.stop_at_goal, "its own cache within reach: stop and pick it up");
+        let mut brain = Brain::new(Model::embedded_default(), 1, &BrainSection::default());
+        let (_, d) = brain.steer(&frame(0), target, 1.0, false, [0.0; 8]);
+        assert!(!d.stop_at_goal, "another rover's cache is not this one's goal");
+        let east = std::f32::consts::FRAC_PI_2;
+        assert!((d.direction_rad - east).abs() < 0.3, "it keeps heading for its own: {}", d.direction_rad);
     }
 
     #[test]

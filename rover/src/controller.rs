@@ -296,9 +296,11 @@ impl Controller {
             },
             Task::Fetch { cache, x_m, y_m } => {
                 let cache = *cache;
-                if s.carrying == Some(cache) {
-                    self.send(&RadioMessage::Acquisition { cache, pose: s.pose });
-                    self.task = Task::Carry { cache };
+                // Whatever the arm holds goes home (the nearest cache in reach
+                // is the one it lifts): the lander hears which it was.
+                if let Some(held) = s.carrying {
+                    self.send(&RadioMessage::Acquisition { cache: held, pose: s.pose });
+                    self.task = Task::Carry { cache: held };
                     return (DriveCommand::default(), ArmAction::None);
                 }
                 if drive::distance(s.pose, *x_m, *y_m) < ARRIVE_M {
@@ -312,9 +314,9 @@ impl Controller {
                 match s.beacons.iter().flatten().find(far) {
                     Some(b) => {
                         let (bx, by) = fix_position(s.pose, b.range_m, b.bearing_rad);
-                        Target::Cache { x_m: bx, y_m: by }
+                        Target::Cache { cache, x_m: bx, y_m: by }
                     }
-                    None => Target::Cache { x_m: *x_m, y_m: *y_m },
+                    None => Target::Cache { cache, x_m: *x_m, y_m: *y_m },
                 }
             }
             Task::Carry { cache } => {
@@ -377,7 +379,7 @@ impl Controller {
     /// The task's target, or the way round a trap ([`Detour`]) while one is under
     /// way. A leader is followed as it goes, and standing still is no trap.
     fn detoured(&mut self, target: Target, s: &protocol::wire::SensorFrame) -> Target {
-        let (Target::Waypoint { x_m: gx, y_m: gy } | Target::Cache { x_m: gx, y_m: gy }) = target else {
+        let (Target::Waypoint { x_m: gx, y_m: gy } | Target::Cache { x_m: gx, y_m: gy, .. }) = target else {
             return target;
         };
         let crude = self.brief.as_ref().map(|b| &b.crude);
