@@ -3,7 +3,7 @@
 //! the paper's §5 strategy ([`crate::strategy`], an FFH): a retrieval rover
 //! follows the scout, the nearest free one fetches each cache found, and
 //! everyone goes home when every known cache is returned — or when the
-//! search is over and every found cache is home.
+//! search is over and every found cache is home or given up.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::mpsc::Sender;
@@ -47,6 +47,9 @@ pub struct MissionRecord {
     pub acquired: BTreeMap<u8, String>,
     /// Caches brought home.
     pub returned: BTreeSet<u8>,
+    /// Caches a rover sent for them gave up (no nearer for hours).
+    #[serde(default)]
+    pub lost: BTreeSet<u8>,
 }
 
 /// Makes the mission record durable.
@@ -175,6 +178,9 @@ impl Station {
             RadioMessage::Return { cache } => {
                 return self.record.returned.insert(cache);
             }
+            RadioMessage::Unreachable { cache } => {
+                return self.record.lost.insert(cache);
+            }
             RadioMessage::Beacon { activity, pose, .. } => {
                 self.positions.insert(sender, (pose.x_m, pose.y_m));
                 if activity == RoverActivity::Done && self.role(sender) == Some(Role::Scout) {
@@ -210,6 +216,8 @@ impl Station {
                     CacheStatus::Returned
                 } else if self.record.acquired.contains_key(&h.cache) {
                     CacheStatus::Acquired
+                } else if self.record.lost.contains(&h.cache) {
+                    CacheStatus::Lost
                 } else if self.record.found.contains_key(&h.cache) {
                     CacheStatus::Found
                 } else {
@@ -302,7 +310,8 @@ impl Participant for Station {
             self.dispatch();
         }
         let scouts = self.participants.iter().filter(|p| p.role == Role::Scout).count();
-        let all_home = self.record.found.keys().all(|c| self.record.returned.contains(c));
+        let all_home =
+            self.record.found.keys().all(|c| self.record.returned.contains(c) || self.record.lost.contains(c));
         // Every taker finished (or dead): nobody searches any more.
         let takers_done = !self.takers.is_empty() && self.takers.iter().all(|(&r, &done)| done || !self.alive(r));
         let scouted = self.scouts_done.len() == scouts || takers_done;

@@ -167,3 +167,20 @@ fn the_strategy_graph_draws_every_node() {
     }
     assert!(s.graph().find("follow_scout").is_some());
 }
+
+#[test]
+fn a_rover_whose_cache_is_given_up_is_free_for_the_next() {
+    let mut s = Strategy::new();
+    let mut c = caches();
+    let mut r = rovers();
+    set(&mut c, 1, CacheStatus::Found);
+    settle(&mut s, &c, &r);
+    assert_eq!(s.order(R1), Some(Decision::Dispatch { rover: R1, cache: 1 }));
+    // R2 dead, so R1 is the only candidate; R1 gives cache 1 up.
+    r[2].alive = false;
+    set(&mut c, 1, CacheStatus::Lost);
+    set(&mut c, 3, CacheStatus::Found);
+    let orders = settle(&mut s, &c, &r);
+    assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: 3 }), "{orders:?}");
+    assert!(!orders.iter().any(|d| matches!(d, Decision::Dispatch { cache: 1, .. })), "a lost cache is not fetched again");
+}

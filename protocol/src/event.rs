@@ -103,6 +103,10 @@ pub enum EventKind {
         x_m: f64,
         y_m: f64,
     },
+    /// A rover gave up the cache it was sent for (see `RadioMessage::Unreachable`).
+    CacheAbandoned {
+        cache: u8,
+    },
     BeaconDeployed {
         cache: u8,
         x_m: f64,

@@ -133,12 +133,16 @@ pub enum RadioMessage {
     },
     /// Receipt of reliable message `id` of participant `to`.
     Ack { to: u8, id: u16 },
+    /// The sender, sent for cache `cache`, gives it up: it came no nearer
+    /// for hours (the paper's Mission 329, a cache "totally surrounded by
+    /// rocky terrain"). The lander counts it lost and sends the rover on.
+    Unreachable { cache: u8 },
 }
 
 impl RadioMessage {
     /// Whether losing this message would stall the mission, so that it is
     /// acknowledged and retransmitted: a found cache, an acquisition, a
-    /// return (all for mission control) and a dispatch order (for its rover).
+    /// return, a cache given up (all for mission control) and a dispatch order (for its rover).
     /// Beacons and heartbeats repeat anyway; images and paths are replaced.
     pub fn reliable(&self) -> bool {
         matches!(
@@ -146,6 +150,7 @@ impl RadioMessage {
             RadioMessage::CacheFound { .. }
                 | RadioMessage::Acquisition { .. }
                 | RadioMessage::Return { .. }
+                | RadioMessage::Unreachable { .. }
                 | RadioMessage::Dispatch { .. }
         )
     }
@@ -161,6 +166,7 @@ impl RadioMessage {
             | RadioMessage::CacheFound { .. }
             | RadioMessage::Acquisition { .. }
             | RadioMessage::Return { .. }
+            | RadioMessage::Unreachable { .. }
             | RadioMessage::Dispatch { .. }
             | RadioMessage::Reliable { .. } => MessageClass::Beacon,
             RadioMessage::Path { .. } | RadioMessage::MapDelta { .. } => MessageClass::PathMap,

@@ -50,6 +50,7 @@ fn message() -> impl Strategy<Value = RadioMessage> {
             .prop_map(|(view, chunk, chunks, data)| RadioMessage::Image { view, chunk, chunks, data }),
         (any::<u8>(), pose()).prop_map(|(cache, pose)| RadioMessage::Acquisition { cache, pose }),
         any::<u8>().prop_map(|cache| RadioMessage::Return { cache }),
+        any::<u8>().prop_map(|cache| RadioMessage::Unreachable { cache }),
         (any::<u8>(), any::<f32>()).prop_map(|(to, x_m)| RadioMessage::Dispatch {
             to,
             order: DispatchOrder::Retrieve { cache: to, x_m, y_m: -x_m }

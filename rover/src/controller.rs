@@ -21,10 +21,10 @@ use crate::map::{Action as MapAction, LandmarkMap, ObstacleReading};
 use crate::model::Model;
 
 mod checkpoint;
+mod fetch;
 mod takeover;
 pub use checkpoint::ControllerState;
 
-const ARRIVE_M: f32 = 1.0;
 /// Home, inside the world's 8 m return ring round the lander (the ring the rovers were deployed on).
 const HOME_M: f32 = 6.5;
 
@@ -42,11 +42,16 @@ enum Task {
     Follow {
         leader: u8,
     },
-    /// Retrieval: driving to a cache to pick it up.
+    /// Retrieval: driving to a cache to pick it up; `best_m` is the nearest
+    /// it has come, `stalled_ticks` the awake ticks since it last came nearer.
     Fetch {
         cache: u8,
         x_m: f32,
         y_m: f32,
+        #[serde(default)]
+        best_m: Option<f32>,
+        #[serde(default)]
+        stalled_ticks: u64,
     },
     /// Carrying `cache` to the lander.
     Carry {
@@ -102,8 +107,6 @@ const WAYPOINT_STUCK_S: f32 = 300.0;
 /// A search waypoint this close is passed: the goal camera sees 10 m round,
 /// so the last metres to a corner of the spiral add nothing to the search.
 const WAYPOINT_PASSED_M: f32 = 4.0;
-/// Within this of a cache's beacon, a fetching rover steers by the cache's reported position.
-const BEACON_NEAR_M: f32 = 12.0;
 /// A crude-map label from which the ground counts as rocky: a rocky patch
 /// adds three label steps to the one or two of ordinary slope and roughness
 /// (the paper's 2 cm/s).
@@ -219,7 +222,7 @@ impl Controller {
                 if self.role == Role::Retrieval {
                     self.scouting = false;
                 }
-                self.task = Task::Fetch { cache, x_m, y_m };
+                self.task = Task::Fetch { cache, x_m, y_m, best_m: None, stalled_ticks: 0 };
             }
             DispatchOrder::Follow { leader } if self.task == Task::Wait => {
                 self.task = Task::Follow { leader };
@@ -294,31 +297,10 @@ impl Controller {
                 Some(p) => Target::Leader { x_m: p.x_m, y_m: p.y_m },
                 None => Target::Stay,
             },
-            Task::Fetch { cache, x_m, y_m } => {
-                let cache = *cache;
-                // Whatever the arm holds goes home (the nearest cache in reach
-                // is the one it lifts): the lander hears which it was.
-                if let Some(held) = s.carrying {
-                    self.send(&RadioMessage::Acquisition { cache: held, pose: s.pose });
-                    self.task = Task::Carry { cache: held };
-                    return (DriveCommand::default(), ArmAction::None);
-                }
-                if drive::distance(s.pose, *x_m, *y_m) < ARRIVE_M {
-                    return (DriveCommand::default(), ArmAction::PickUp);
-                }
-                // The scout's beacon guides from afar. It stands where the cache was
-                // first sighted, up to the goal camera's range short of it, so the last
-                // stretch goes by the reported position (and the goal camera once it sees
-                // the cache): a rover that parked at the beacon could stay just out of sight.
-                let far = |b: &&protocol::wire::BeaconFix| b.beacon == cache && b.range_m > BEACON_NEAR_M;
-                match s.beacons.iter().flatten().find(far) {
-                    Some(b) => {
-                        let (bx, by) = fix_position(s.pose, b.range_m, b.bearing_rad);
-                        Target::Cache { cache, x_m: bx, y_m: by }
-                    }
-                    None => Target::Cache { cache, x_m: *x_m, y_m: *y_m },
-                }
-            }
+            Task::Fetch { .. } => match self.fetch(&s) {
+                Ok(target) => target,
+                Err(stop) => return stop,
+            },
             Task::Carry { cache } => {
                 if s.carrying.is_none() {
                     let cache = *cache;

@@ -282,7 +282,7 @@ mod tests {
         let mut c = rover(2);
         c.task = Task::Done;
         c.obey(DispatchOrder::Retrieve { cache: 3, x_m: -250.0, y_m: 0.0 }, Pose::default(), 0.0);
-        assert_eq!(c.task, Task::Fetch { cache: 3, x_m: -250.0, y_m: 0.0 });
+        assert_eq!(c.task, Task::Fetch { cache: 3, x_m: -250.0, y_m: 0.0, best_m: None, stalled_ticks: 0 });
         // Sending it home again parks nothing it is fetching.
         c.obey(DispatchOrder::GoHome, Pose::default(), 1.0);
         assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
