@@ -182,5 +182,8 @@ fn a_rover_whose_cache_is_given_up_is_free_for_the_next() {
     set(&mut c, 3, CacheStatus::Found);
     let orders = settle(&mut s, &c, &r);
     assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: 3 }), "{orders:?}");
-    assert!(!orders.iter().any(|d| matches!(d, Decision::Dispatch { cache: 1, .. })), "a lost cache is not fetched again");
+    assert!(
+        !orders.iter().any(|d| matches!(d, Decision::Dispatch { cache: 1, .. })),
+        "a lost cache is not fetched again"
+    );
 }

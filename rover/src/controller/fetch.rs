@@ -15,14 +15,15 @@ use crate::drive;
 const ARRIVE_M: f32 = 1.0;
 /// Within this of a cache's beacon, a fetching rover steers by the cache's reported position.
 const BEACON_NEAR_M: f32 = 12.0;
-/// A rover sent for a cache gives it up when it has come no nearer than
-/// [`FETCH_PROGRESS_M`] for this much awake time: the temporal penalty of
-/// the whole approach (paper §5: Mission 329 left a cache "totally
-/// surrounded by rocky terrain"). Without it one rover circled a boulder
-/// field for the rest of the week, and the caches still out there waited in
-/// vain for a free rover. Two hours is 72 times what a metre takes at the
-/// 1 cm/s of the last approach.
-const FETCH_PATIENCE_S: f64 = 7200.0;
+/// A rover sent for a cache gives it up when it has driven this long without
+/// coming [`FETCH_PROGRESS_M`] nearer: the temporal penalty of the whole
+/// approach (paper §5: Mission 329 left a cache "totally surrounded by rocky
+/// terrain"). Without it one rover circled a boulder field for the rest of
+/// the week, and the caches still out there waited in vain for a free rover.
+/// Only driving counts (not a rest for the battery or the evening), and half
+/// a sol of it: with two hours, rovers gave up caches that rocks only slowed
+/// them on (campaign missions 1–3, all home before).
+const FETCH_PATIENCE_S: f64 = 43_200.0;
 const FETCH_PROGRESS_M: f32 = 1.0;
 
 impl Controller {
@@ -33,6 +34,7 @@ impl Controller {
             return Ok(Target::Stay);
         };
         let (cache, x_m, y_m) = (*cache, *x_m, *y_m);
+        let driving = self.driving;
         // Whatever the arm holds goes home (it lifts the nearest cache in
         // reach): the lander hears which one it was.
         if let Some(held) = s.carrying {
@@ -46,7 +48,7 @@ impl Controller {
         }
         if best_m.is_none_or(|b| d < b - FETCH_PROGRESS_M) {
             (*best_m, *stalled_ticks) = (Some(d), 0);
-        } else {
+        } else if driving {
             *stalled_ticks += 1;
         }
         if *stalled_ticks as f64 * TICK_SECONDS > FETCH_PATIENCE_S {
@@ -82,6 +84,7 @@ mod tests {
 
     fn sent_for_cache_3_at(x_m: f32) -> Controller {
         let mut c = Controller::new(1, Role::Retrieval);
+        c.driving = true;
         c.obey(DispatchOrder::Retrieve { cache: 3, x_m, y_m: 0.0 }, Pose::default(), 0.0);
         assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
         c
@@ -111,11 +114,21 @@ mod tests {
 
     #[test]
     fn a_slow_approach_that_keeps_coming_nearer_is_not_given_up() {
-        let mut c = sent_for_cache_3_at(500.0);
+        let mut c = sent_for_cache_3_at(5000.0);
         // A metre and a bit every 100 s: 1 cm/s, the speed of the last approach.
         for k in 0..2 * TICKS_OF_PATIENCE {
             let x = 0.0105 * (k / 1000 * 1000) as f32 / 10.0;
             assert!(c.fetch(&at(x)).is_ok(), "gave up at {x} m");
+        }
+        assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
+    }
+
+    #[test]
+    fn only_driving_wears_the_patience_out() {
+        let mut c = sent_for_cache_3_at(50.0);
+        c.driving = false;
+        for _ in 0..2 * TICKS_OF_PATIENCE {
+            assert!(c.fetch(&at(0.0)).is_ok(), "a rover at rest (the battery, the evening) is not stuck");
         }
         assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
     }
