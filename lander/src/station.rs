@@ -3,7 +3,7 @@
 //! the paper's §5 strategy ([`crate::strategy`], an FFH): a retrieval rover
 //! follows the scout, the nearest free one fetches each cache found, and
 //! everyone goes home when every known cache is returned — or when the
-//! search is over and every found cache is home or given up.
+//! search is over and every found cache is home.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::mpsc::Sender;
@@ -47,7 +47,7 @@ pub struct MissionRecord {
     pub acquired: BTreeMap<u8, String>,
     /// Caches brought home.
     pub returned: BTreeSet<u8>,
-    /// Caches a rover sent for them gave up (no nearer for hours).
+    /// Caches given up by the rover sent for them, until one is sent again.
     #[serde(default)]
     pub lost: BTreeSet<u8>,
 }
@@ -242,6 +242,8 @@ impl Station {
             let order = match d {
                 Decision::Dispatch { cache, .. } => {
                     let Some(&(x_m, y_m)) = self.record.found.get(&cache) else { continue };
+                    // Sent for again: found, no longer given up (until its rover gives it up too).
+                    self.record.lost.remove(&cache);
                     self.events.push(EventKind::Dispatched { rover: name, cache: Some(cache) });
                     DispatchOrder::Retrieve { cache, x_m, y_m }
                 }
@@ -310,8 +312,7 @@ impl Participant for Station {
             self.dispatch();
         }
         let scouts = self.participants.iter().filter(|p| p.role == Role::Scout).count();
-        let all_home =
-            self.record.found.keys().all(|c| self.record.returned.contains(c) || self.record.lost.contains(c));
+        let all_home = self.record.found.keys().all(|c| self.record.returned.contains(c));
         // Every taker finished (or dead): nobody searches any more.
         let takers_done = !self.takers.is_empty() && self.takers.iter().all(|(&r, &done)| done || !self.alive(r));
         let scouted = self.scouts_done.len() == scouts || takers_done;

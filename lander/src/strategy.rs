@@ -31,7 +31,8 @@ pub enum CacheStatus {
     /// A retrieval rover picked it up.
     Acquired,
     Returned,
-    /// Given up: impossible to approach, or lost with a dead rover.
+    /// Given up by the rover sent for it (it came no nearer while another
+    /// found cache waited): fetched again only once no found cache waits.
     Lost,
 }
 
@@ -349,8 +350,14 @@ impl Strategy {
             .caches
             .iter()
             .filter(|c| c.status == CacheStatus::Found && !self.claimed_by_other(inputs, c.cache, r.rover))
-            .min_by(|a, b| distance(r, a).total_cmp(&distance(r, b)).then(a.cache.cmp(&b.cache)));
-        let all_done = inputs.caches.iter().all(|c| matches!(c.status, CacheStatus::Returned | CacheStatus::Lost));
+            .min_by(|a, b| distance(r, a).total_cmp(&distance(r, b)).then(a.cache.cmp(&b.cache)))
+            // A cache given up is tried again (by the nearest free rover) once no found one waits.
+            .or_else(|| {
+                let given_up =
+                    |c: &&CacheView| c.status == CacheStatus::Lost && !self.claimed_by_other(inputs, c.cache, r.rover);
+                inputs.caches.iter().filter(given_up).min_by(|a, b| distance(r, a).total_cmp(&distance(r, b)))
+            });
+        let all_done = inputs.caches.iter().all(|c| c.status == CacheStatus::Returned);
         let scout_target = scout.and_then(|s| match self.orders[s.rover as usize] {
             Some(Decision::Scout { cache, .. }) => Some((s.rover, cache)),
             _ => None,

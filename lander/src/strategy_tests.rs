@@ -146,16 +146,17 @@ fn without_a_scout_each_retrieval_rover_takes_a_different_site_over() {
 }
 
 #[test]
-fn lost_caches_count_as_done() {
+fn a_cache_given_up_is_tried_again_once_nothing_else_waits() {
     let mut s = Strategy::new();
     let mut c = caches();
-    let r = rovers();
+    let mut r = rovers();
+    r[2].alive = false;
     for k in 0..4 {
         set(&mut c, k, if k == 2 { CacheStatus::Lost } else { CacheStatus::Returned });
     }
     let orders = settle(&mut s, &c, &r);
-    assert_eq!(orders.len(), 3);
-    assert!(orders.iter().all(|d| matches!(d, Decision::GoHome { .. })));
+    assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: 2 }), "{orders:?}");
+    assert!(!orders.contains(&Decision::GoHome { rover: R1 }), "not home while a cache is out: {orders:?}");
 }
 
 #[test]
@@ -181,9 +182,9 @@ fn a_rover_whose_cache_is_given_up_is_free_for_the_next() {
     set(&mut c, 1, CacheStatus::Lost);
     set(&mut c, 3, CacheStatus::Found);
     let orders = settle(&mut s, &c, &r);
-    assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: 3 }), "{orders:?}");
+    assert!(orders.contains(&Decision::Dispatch { rover: R1, cache: 3 }), "the found one first: {orders:?}");
     assert!(
         !orders.iter().any(|d| matches!(d, Decision::Dispatch { cache: 1, .. })),
-        "a lost cache is not fetched again"
+        "the cache given up waits while a found one is out"
     );
 }

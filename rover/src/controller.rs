@@ -70,6 +70,10 @@ pub struct Controller {
     reported: Vec<bool>,
     /// Sites whose whole spiral was driven without a sighting.
     searched: Vec<bool>,
+    /// Caches found that no rover has been sent for yet, as heard on the
+    /// radio (found, then dispatched, picked up, returned or given up); not
+    /// checkpointed: a restarted rover waits to hear it again.
+    waiting: Vec<bool>,
     /// Where the scout's last beacon put it, and when (s).
     scout_heard: Option<(protocol::messages::Pose, f64)>,
     activity: RoverActivity,
@@ -136,6 +140,7 @@ impl Controller {
             task: Task::Wait,
             reported: Vec::new(),
             searched: Vec::new(),
+            waiting: Vec::new(),
             scout_heard: None,
             activity: RoverActivity::Idle,
             radio: Radio::new(index, role),
@@ -197,6 +202,7 @@ impl Controller {
                 RadioMessage::Takeover { task } => self.hear_takeover(frame.sender, task, tick.sensors.pose, now_s),
                 _ => {}
             }
+            self.hear_waiting(&message);
             if let RadioMessage::Dispatch { to, order } = message {
                 if to == self.index {
                     self.obey(order, tick.sensors.pose, now_s);
@@ -461,6 +467,7 @@ impl Participant for Controller {
         if let Some(brief) = &tick.brief {
             self.reported = vec![false; brief.hints.len()];
             self.searched = vec![false; brief.hints.len()];
+            self.waiting = vec![false; brief.hints.len()];
             self.claims = vec![None; brief.hints.len()];
             self.brief = Some(brief.clone());
             self.task = if self.role == Role::Scout {

@@ -4,7 +4,7 @@
 
 use protocol::clock::TICK_SECONDS;
 use protocol::event::EventKind;
-use protocol::messages::RadioMessage;
+use protocol::messages::{DispatchOrder, RadioMessage};
 use protocol::wire::{ArmAction, BeaconFix, DriveCommand, SensorFrame};
 
 use super::{fix_position, Controller, Task};
@@ -16,17 +16,34 @@ const ARRIVE_M: f32 = 1.0;
 /// Within this of a cache's beacon, a fetching rover steers by the cache's reported position.
 const BEACON_NEAR_M: f32 = 12.0;
 /// A rover sent for a cache gives it up when it has driven this long without
-/// coming [`FETCH_PROGRESS_M`] nearer: the temporal penalty of the whole
-/// approach (paper §5: Mission 329 left a cache "totally surrounded by rocky
-/// terrain"). Without it one rover circled a boulder field for the rest of
-/// the week, and the caches still out there waited in vain for a free rover.
-/// Only driving counts (not a rest for the battery or the evening), and half
-/// a sol of it: with two hours, rovers gave up caches that rocks only slowed
-/// them on (campaign missions 1–3, all home before).
-const FETCH_PATIENCE_S: f64 = 43_200.0;
+/// coming [`FETCH_PROGRESS_M`] nearer *and* another found cache waits for a
+/// free rover: the temporal penalty of the whole approach (paper §5: Mission
+/// 329 left a cache "totally surrounded by rocky terrain"). Without it one
+/// rover circled a boulder field for the rest of the week while the caches
+/// still out there waited in vain (campaign missions 6 and 53). Only driving
+/// counts (not a rest for the battery or the evening). With nothing else to
+/// do it keeps trying: rocks slow some approaches for more than a sol, and
+/// they end with the cache (missions 1 and 3, which a give-up on time
+/// alone lost).
+const FETCH_PATIENCE_S: f64 = 7_200.0;
 const FETCH_PROGRESS_M: f32 = 1.0;
 
 impl Controller {
+    /// Keeps [`Controller::waiting`]: which found caches no rover was sent for yet.
+    pub(super) fn hear_waiting(&mut self, message: &RadioMessage) {
+        let (cache, waits) = match *message {
+            RadioMessage::CacheFound { cache, .. } => (cache, true),
+            RadioMessage::Dispatch { order: DispatchOrder::Retrieve { cache, .. }, .. }
+            | RadioMessage::Acquisition { cache, .. }
+            | RadioMessage::Return { cache }
+            | RadioMessage::Unreachable { cache } => (cache, false),
+            _ => return,
+        };
+        if let Some(w) = self.waiting.get_mut(usize::from(cache)) {
+            *w = waits;
+        }
+    }
+
     /// One awake tick of `Task::Fetch`: where to drive, or the command that
     /// ends the tick (pick up, or stop after a change of task).
     pub(super) fn fetch(&mut self, s: &SensorFrame) -> Result<Target, (DriveCommand, ArmAction)> {
@@ -51,7 +68,8 @@ impl Controller {
         } else if driving {
             *stalled_ticks += 1;
         }
-        if *stalled_ticks as f64 * TICK_SECONDS > FETCH_PATIENCE_S {
+        let others_wait = self.waiting.iter().any(|&w| w);
+        if *stalled_ticks as f64 * TICK_SECONDS > FETCH_PATIENCE_S && others_wait {
             tracing::warn!(cache, nearest_m = best_m.unwrap_or(d), "gave up a cache it came no nearer to");
             self.events.push(EventKind::CacheAbandoned { cache });
             self.send(&RadioMessage::Unreachable { cache });
@@ -75,7 +93,7 @@ impl Controller {
 
 #[cfg(test)]
 mod tests {
-    use protocol::messages::{DispatchOrder, Pose};
+    use protocol::messages::{DispatchOrder, Pose, RadioMessage};
     use protocol::names::Role;
     use protocol::wire::{ArmAction, SensorFrame};
 
@@ -85,6 +103,9 @@ mod tests {
     fn sent_for_cache_3_at(x_m: f32) -> Controller {
         let mut c = Controller::new(1, Role::Retrieval);
         c.driving = true;
+        c.waiting = vec![false; 4];
+        // Cache 0 found, and no rover sent for it yet.
+        c.hear_waiting(&RadioMessage::CacheFound { cache: 0, x_m: 10.0, y_m: 0.0 });
         c.obey(DispatchOrder::Retrieve { cache: 3, x_m, y_m: 0.0 }, Pose::default(), 0.0);
         assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
         c
@@ -121,6 +142,20 @@ mod tests {
             assert!(c.fetch(&at(x)).is_ok(), "gave up at {x} m");
         }
         assert!(matches!(c.task, Task::Fetch { cache: 3, .. }));
+    }
+
+    #[test]
+    fn with_no_other_cache_waiting_a_rover_keeps_trying() {
+        let mut c = sent_for_cache_3_at(50.0);
+        let order = DispatchOrder::Retrieve { cache: 0, x_m: 10.0, y_m: 0.0 };
+        c.hear_waiting(&RadioMessage::Dispatch { to: 2, order });
+        for _ in 0..2 * TICKS_OF_PATIENCE {
+            assert!(c.fetch(&at(0.0)).is_ok(), "cache 0 has its rover: nothing else to do");
+        }
+        // Cache 1 found with every other rover busy: now it gives up at once.
+        c.hear_waiting(&RadioMessage::CacheFound { cache: 1, x_m: 0.0, y_m: 10.0 });
+        assert!(c.fetch(&at(0.0)).is_err());
+        assert_eq!(c.task, Task::Wait);
     }
 
     #[test]
