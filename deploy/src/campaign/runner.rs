@@ -58,10 +58,12 @@ impl Finished {
         self.report.outcome == protocol::event::Outcome::Interrupted
     }
 
-    /// Sols until every cache was home; `None` unless the mission succeeded.
+    /// Sols until every cache was home (the last return, not the mission's
+    /// end: a mission whose caches were all home by sol 2 could run on to
+    /// the week while its scout searched); `None` unless the mission succeeded.
     pub fn completion_sol(&self) -> Option<f64> {
-        (self.report.outcome == protocol::event::Outcome::Success)
-            .then_some(self.report.sim_seconds / protocol::clock::SOL_SECONDS)
+        let last = self.digest.last_return_s.unwrap_or(self.report.sim_seconds);
+        (self.report.outcome == protocol::event::Outcome::Success).then_some(last / protocol::clock::SOL_SECONDS)
     }
 
     pub fn path_m(&self, role: Role) -> f64 {

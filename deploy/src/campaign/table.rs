@@ -48,10 +48,14 @@ pub fn load_rows(conn: &Connection, missions: u32) -> rusqlite::Result<Vec<Row>>
         deaths.entry(idx as u32).or_default().push((name, cause));
     }
     let mut q = conn.prepare(
-        "SELECT idx, seed, outcome, caches_total, caches_returned, completion_sol, takeovers, wall_seconds, world_cpu_s, rovers_cpu_s
+        // Completion is the last return (stores written before this rule kept the mission's end).
+        "SELECT idx, seed, outcome, caches_total, caches_returned,
+                CASE WHEN completion_sol IS NOT NULL THEN coalesce(last_return_s / ?3, completion_sol) END,
+                takeovers, wall_seconds, world_cpu_s, rovers_cpu_s
          FROM mission WHERE campaign = ?1 AND idx < ?2 ORDER BY idx",
     )?;
-    let rows = q.query_map([CAMPAIGN, i64::from(missions)], |r| {
+    let sol = protocol::clock::SOL_SECONDS;
+    let rows = q.query_map(rusqlite::params![CAMPAIGN, i64::from(missions), sol], |r| {
         let idx = r.get::<_, i64>(0)? as u32;
         Ok(Row {
             idx,
