@@ -5,6 +5,7 @@
 use std::time::{Duration, Instant};
 
 use bismarc_tests::{alive, ci_config, pids_in, read_json, text, Scratch};
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use nix::sys::signal::{kill, Signal};
 use nix::unistd::Pid;
@@ -40,11 +41,18 @@ fn sigint_stops_every_process_and_reports_interrupted() {
     assert_eq!(report["outcome"], "interrupted");
 }
 
-fn dead_nodes() -> usize {
+/// Dead iceoryx2 nodes made by one of `pids`. Only those: the other tests
+/// of this file run fleets at the same time, and on a loaded machine one of
+/// their rovers may be SIGKILLed at its stop and lie dead for a moment
+/// until its own `bismarc run` sweeps it.
+fn dead_nodes_of(pids: &[i32]) -> usize {
     let mut dead = 0;
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(_) = state {
-            dead += 1;
+        if let NodeState::Dead(view) = state {
+            let pid = view.id().pid::<ipc::Service>().map(|p| p.value());
+            if pid.is_ok_and(|p| pids.contains(&p)) {
+                dead += 1;
+            }
         }
         CallbackProgression::Continue
     });
@@ -70,12 +78,12 @@ fn leftovers_of_a_killed_fleet_are_cleaned_by_the_next_run() {
         std::thread::sleep(Duration::from_millis(20));
     }
     // Another test's fresh node may already have swept them; usually they are there.
-    if dead_nodes() == 0 {
+    if dead_nodes_of(&fleet) == 0 {
         eprintln!("note: the killed fleet's nodes were already cleaned by a concurrent run");
     }
     let out = s.run("next", &["--config", config]);
     assert!(out.status.success(), "{}", text(&out));
-    assert_eq!(dead_nodes(), 0, "the next run cleans what the killed fleet left");
+    assert_eq!(dead_nodes_of(&fleet), 0, "the next run cleans what the killed fleet left");
 }
 
 #[test]
