@@ -167,7 +167,7 @@ pub fn sols_png(table: &Table) -> Canvas {
 pub fn causes_png(table: &Table) -> Canvas {
     let mut bars: Vec<(String, u32)> = table.rover_deaths.iter().map(|(k, v)| (k.clone(), *v)).collect();
     bars.push(("limit".to_owned(), table.outcomes.get("timeout").copied().unwrap_or(0)));
-    bar_chart("failure causes: rover deaths by cause; limit = missions ended by the time limit", &bars)
+    bar_chart("rover deaths by cause; limit: missions cut by the time limit", &bars)
 }
 
 pub fn write(c: &Canvas, path: &Path) -> anyhow::Result<()> {
