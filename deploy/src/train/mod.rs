@@ -54,9 +54,19 @@ pub fn render_sets(pairs: usize, seed: u64) -> anyhow::Result<Sets> {
             .collect::<Vec<_>>()
     };
     let train = render(&mut scenes, pairs, 1, "rendering training pairs");
-    // BISMARC_TRAIN_DUMP=DIR: the first training pairs as PGM files named by their class, to look at.
+    let heldout = render(&mut scenes, HELDOUT_PAIRS, 2, "rendering held-out pairs");
+    dump(&train, &heldout, scenes.image_size())?;
+    Ok((train, heldout, scenes.image_size()))
+}
+
+/// Pairs written out to look at, when asked for by the environment:
+/// `BISMARC_TRAIN_DUMP=DIR`, the first 24 training pairs as PGM files named by
+/// their class; `BISMARC_TRAIN_RAW=DIR`, both sets whole, for study outside
+/// the project: `{train,heldout}-labels.bin` (a byte a pair, the class's
+/// index in `Action::ALL`) and `{train,heldout}-images.bin` (each pair's
+/// left then right image, 8-bit gray, row-major).
+fn dump(train: &[Pair], heldout: &[Pair], (w, h): (usize, usize)) -> anyhow::Result<()> {
     if let Some(dir) = std::env::var_os("BISMARC_TRAIN_DUMP") {
-        let (w, h) = scenes.image_size();
         for (i, p) in train.iter().take(24).enumerate() {
             let mut pgm = format!("P5 {} {h} 255\n", 2 * w).into_bytes();
             for y in 0..h {
@@ -67,8 +77,15 @@ pub fn render_sets(pairs: usize, seed: u64) -> anyhow::Result<Sets> {
             std::fs::write(std::path::Path::new(&dir).join(name), pgm)?;
         }
     }
-    let heldout = render(&mut scenes, HELDOUT_PAIRS, 2, "rendering held-out pairs");
-    Ok((train, heldout, scenes.image_size()))
+    if let Some(dir) = std::env::var_os("BISMARC_TRAIN_RAW") {
+        for (name, set) in [("train", train), ("heldout", heldout)] {
+            let labels: Vec<u8> = set.iter().map(|p| p.label.index() as u8).collect();
+            std::fs::write(std::path::Path::new(&dir).join(format!("{name}-labels.bin")), labels)?;
+            let images: Vec<u8> = set.iter().flat_map(|p| p.stereo.iter().copied()).collect();
+            std::fs::write(std::path::Path::new(&dir).join(format!("{name}-images.bin")), images)?;
+        }
+    }
+    Ok(())
 }
 
 /// Wavelet vectors of `pairs`, row by row.

@@ -19,9 +19,12 @@
 //!   the left field (−55°..−15°), the centre (−15°..15°) and the right field
 //!   (15°..55°), and an obstacle blocks each part its bearings overlap;
 //! - *goal*: a cache within the 10 m visual-guidance range and within ±55°
-//!   (it wins over obstacles: the goal is what the rover steers by; the
-//!   paper's Fig. 6, a cache partly hidden by rocks on the right, gave "turn
-//!   left" 0.49 and "goal" 0.39, so the two are close there);
+//!   that shows in the pair: drawing it changes at least 12 pixels of one
+//!   image. A cache the rocks hide is not in view; the pair is labelled as
+//!   if it were not there. The goal wins over obstacles: it is what the
+//!   rover steers by. The paper's Fig. 6, a cache partly hidden by rocks on
+//!   the right, gave "turn left" 0.49 and "goal" 0.39, so the two are close
+//!   there;
 //! - otherwise *total occlusion* when both fields are blocked; *left-field
 //!   occluded* when the left field is blocked (centre or not) and the right
 //!   is free, *right-field occluded* likewise; *centered* when only the
@@ -56,6 +59,8 @@ const GOAL_PLACED_M: (f64, f64) = (1.2, 4.2);
 const RECIPE_AHEAD_M: f64 = 2.5;
 /// Draws of a recipe's pose before the truth is taken as it comes.
 const DRAWS: usize = 400;
+/// Pixels of one image a cache must cover to be in view: a 3 × 4 patch (whole, a cache at 4 m covers about 80).
+const CACHE_SEEN_PX: usize = 12;
 /// Half-width of the centre of the view.
 const CENTRE_DEG: f64 = 15.0;
 /// Outer edge of the left and right fields.
@@ -76,6 +81,12 @@ struct Shot {
     y: f64,
     heading: f64,
     caches: Vec<SceneObject>,
+}
+
+impl Shot {
+    fn without_caches(&self) -> Shot {
+        Shot { caches: Vec::new(), ..*self }
+    }
 }
 
 /// The terrain, its big rocks, and the cameras that render it.
@@ -103,11 +114,12 @@ impl Scenes {
     /// The `i`-th pair of a stream: the recipe of class `i mod 6` (redrawn until an unambiguous pose of that
     /// class comes up, up to [`DRAWS`] times; with 80 the held-out set had 26 clear pairs), labelled by the truth.
     pub fn pair(&mut self, i: usize, rng: &mut ChaCha8Rng) -> Pair {
-        // Draw again (cheap: no rendering) until the truth agrees with the recipe, a bounded number of times.
+        // Draw again (cheap: no rendering, but for a goal's visibility) until the truth agrees with the
+        // recipe, a bounded number of times.
         let want = Action::ALL[i % 6];
         let mut shot = self.shot(want, rng);
         for _ in 0..DRAWS {
-            if self.unambiguous(&shot) == Some(want) {
+            if self.unambiguous(&shot) == Some(want) && (want != Action::Goal || self.cache_seen(&shot)) {
                 break;
             }
             shot = self.shot(want, rng);
@@ -116,9 +128,30 @@ impl Scenes {
     }
 
     fn render(&mut self, shot: &Shot) -> Pair {
-        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &shot.caches, false);
-        let label = self.label(shot);
+        // A cache the rocks hide entirely leaves the picture as it would be without it: labelled without it.
+        // `cache_seen` leaves the pair drawn with the caches.
+        let seen = self.cache_seen(shot);
+        if shot.caches.is_empty() {
+            self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &[], false);
+        }
+        let label = if seen { self.label(shot) } else { self.label(&shot.without_caches()) };
         Pair { label, stereo: self.cameras.stereo_image.clone() }
+    }
+
+    /// Whether a cache of the shot shows in the pair: at least [`CACHE_SEEN_PX`] pixels of
+    /// either image change when the caches are drawn (rendered twice).
+    fn cache_seen(&mut self, shot: &Shot) -> bool {
+        if shot.caches.is_empty() {
+            return false;
+        }
+        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &[], false);
+        let bare = self.cameras.stereo_image.clone();
+        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &shot.caches, false);
+        let half = bare.len() / 2;
+        let changed = |r: std::ops::Range<usize>| {
+            bare[r.clone()].iter().zip(&self.cameras.stereo_image[r]).filter(|(a, b)| a.abs_diff(**b) > 4).count()
+        };
+        changed(0..half).max(changed(half..bare.len())) >= CACHE_SEEN_PX
     }
 
     fn shot(&self, want: Action, rng: &mut ChaCha8Rng) -> Shot {
@@ -305,7 +338,7 @@ mod tests {
         while seen < 40 {
             let shot = fig6_shot(&scenes, &mut rng);
             // The scene without its cache is a left turn (with it, the rule says goal).
-            let without = Shot { x: shot.x, y: shot.y, heading: shot.heading, caches: Vec::new() };
+            let without = shot.without_caches();
             if scenes.label(&without) != Action::TurnLeft || scenes.label(&shot) != Action::Goal {
                 continue;
             }
