@@ -77,12 +77,12 @@ fn dump(train: &[Pair], heldout: &[Pair], (w, h): (usize, usize)) -> anyhow::Res
             std::fs::write(std::path::Path::new(&dir).join(name), pgm)?;
         }
     }
-    if let Some(dir) = std::env::var_os("BISMARC_TRAIN_RAW") {
+    if let Some(dir) = std::env::var_os("BISMARC_TRAIN_RAW").map(PathBuf::from) {
         for (name, set) in [("train", train), ("heldout", heldout)] {
             let labels: Vec<u8> = set.iter().map(|p| p.label.index() as u8).collect();
-            std::fs::write(std::path::Path::new(&dir).join(format!("{name}-labels.bin")), labels)?;
+            std::fs::write(dir.join(format!("{name}-labels.bin")), labels)?;
             let images: Vec<u8> = set.iter().flat_map(|p| p.stereo.iter().copied()).collect();
-            std::fs::write(std::path::Path::new(&dir).join(format!("{name}-images.bin")), images)?;
+            std::fs::write(dir.join(format!("{name}-images.bin")), images)?;
         }
     }
     Ok(())

@@ -119,7 +119,7 @@ impl Scenes {
         let want = Action::ALL[i % 6];
         let mut shot = self.shot(want, rng);
         for _ in 0..DRAWS {
-            if self.unambiguous(&shot) == Some(want) && (want != Action::Goal || self.cache_seen(&shot)) {
+            if self.unambiguous(&shot) == Some(want) && (want != Action::Goal || self.draw(&shot)) {
                 break;
             }
             shot = self.shot(want, rng);
@@ -129,22 +129,18 @@ impl Scenes {
 
     fn render(&mut self, shot: &Shot) -> Pair {
         // A cache the rocks hide entirely leaves the picture as it would be without it: labelled without it.
-        // `cache_seen` leaves the pair drawn with the caches.
-        let seen = self.cache_seen(shot);
-        if shot.caches.is_empty() {
-            self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &[], false);
-        }
-        let label = if seen { self.label(shot) } else { self.label(&shot.without_caches()) };
+        let label = if self.draw(shot) { self.label(shot) } else { self.label(&shot.without_caches()) };
         Pair { label, stereo: self.cameras.stereo_image.clone() }
     }
 
-    /// Whether a cache of the shot shows in the pair: at least [`CACHE_SEEN_PX`] pixels of
-    /// either image change when the caches are drawn (rendered twice).
-    fn cache_seen(&mut self, shot: &Shot) -> bool {
+    /// Draws the shot's pair, and says whether a cache of it shows there: at least
+    /// [`CACHE_SEEN_PX`] pixels of either image change when the caches are drawn
+    /// (so a shot with caches is drawn twice, without them first).
+    fn draw(&mut self, shot: &Shot) -> bool {
+        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &[], false);
         if shot.caches.is_empty() {
             return false;
         }
-        self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &[], false);
         let bare = self.cameras.stereo_image.clone();
         self.cameras.render(&self.terrain, shot.x, shot.y, shot.heading, &shot.caches, false);
         let half = bare.len() / 2;
